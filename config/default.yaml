@@ -1,0 +1,117 @@
+# lamost_mount default scenario: the paper's setting (see README, "Scenario").
+# ROS 2 parameter file: pass to the nodes with --ros-args --params-file, or to
+# lamost-mount-sim / lamost-mount-launch with --config. Units: SI unless the key says.
+'/**':
+  ros__parameters:
+    # sample rate of encoder, observer and controller [Hz]; a finite number in [10.0, 20000.0]
+    rate_hz: 1000.0
+    # seed of every random source (wind, encoder noise); an integer in [0, 4294967295]
+    seed: 1
+    # length of a run in simulated time [s]; a finite number in (0.0, 1000000.0]
+    duration_s: 20.0
+    # metrics are computed over t >= settle_s [s]; a finite number in [0.0, 1000000.0]
+    settle_s: 5.0
+    # azimuth load inertia about its axis [kg*m^2]; a finite number in (0.0, 1000000000.0]
+    J_load: 300000.0
+    # N: motor speed / load speed (friction drive ratio); a finite number in (0.0, 100000.0]
+    gear_ratio: 100.0
+    # motor rotor inertia [kg*m^2]; a finite number in [0.0, 10000.0]
+    J_motor: 0.2
+    # motor torque constant [N*m/A]; a finite number in (0.0, 10000.0]
+    Kt: 10.0
+    # motor back-EMF constant [V*s/rad]; a finite number in (0.0, 10000.0]
+    Ke: 10.0
+    # armature resistance [ohm]; a finite number in (0.0, 10000.0]
+    R: 2.0
+    # armature inductance [H]; a finite number in (0.0, 100.0]
+    L: 0.01
+    # drive voltage limit |u| <= voltage_limit [V]; a finite number in (0.0, 10000.0]
+    voltage_limit: 48.0
+    # encoder position white noise, 1 sigma [arcsec]; a finite number in [0.0, 3600.0]
+    position_noise_arcsec: 0.001
+    # 'differencing': velocity noise sigma = sqrt(2)*position sigma*rate_hz (as if differenced from position); 'white': velocity_noise_arcsec_s; one of 'differencing', 'white'
+    velocity_noise_model: 'differencing'
+    # velocity white noise, 1 sigma, used when velocity_noise_model is 'white' [arcsec/s]; a finite number in [0.0, 1000000.0]
+    velocity_noise_arcsec_s: 1.4142135623730951
+plant:
+  ros__parameters:
+    # RK4 integration sub-steps per sample; an integer in [1, 1000]
+    substeps: 10
+    # load position at t = 0 [arcsec]; a finite number in [-1300000.0, 1300000.0]
+    initial_position_arcsec: 0.0
+    # encoder quantisation step (0: none) [arcsec]; a finite number in [0.0, 3600.0]
+    encoder_resolution_arcsec: 0.0
+    # LuGre friction on (Eq. 3); true or false
+    friction_enabled: true
+    # LuGre Coulomb friction (load side) [N*m]; a finite number in [0.0, 10000000.0]
+    Fc: 300.0
+    # LuGre static (break-away) friction (load side), >= Fc [N*m]; a finite number in [0.0, 10000000.0]
+    Fs: 400.0
+    # LuGre Stribeck velocity [rad/s]; a finite number in (0.0, 10.0]
+    stribeck_velocity: 2.0e-05
+    # LuGre bristle stiffness (load side) [N*m/rad]; a finite number in (0.0, 100000000000000.0]
+    sigma0: 300000000.0
+    # LuGre bristle damping (load side) [N*m*s/rad]; a finite number in [0.0, 1000000000000.0]
+    sigma1: 2000000.0
+    # LuGre viscous friction (load side) [N*m*s/rad]; a finite number in [0.0, 1000000000000.0]
+    sigma2: 100000.0
+    # wind torque on (Eqs. 1-2); true or false
+    wind_enabled: true
+    # Davenport constant part C_T*q*A*D (Eq. 1), load side [N*m]; a finite number in [-10000000.0, 10000000.0]
+    wind_constant_torque: 200.0
+    # time-varying part (Eq. 2): uniform random in +-amplitude (paper, Sec. 5) [N*m]; a finite number in [0.0, 10000000.0]
+    wind_gust_amplitude: 300.0
+    # the gust torque is redrawn every wind_hold_s [s]; a finite number in (0.0, 3600.0]
+    wind_hold_s: 0.01
+    # unmodeled dynamics Delta: motor cogging torque amplitude (motor shaft) [N*m]; a finite number in [0.0, 10000.0]
+    cogging_amplitude: 0.05
+    # cogging periods per motor revolution; an integer in [1, 10000]
+    cogging_periods: 36
+observer:
+  ros__parameters:
+    # disturbance model: 'scaled' (noise-aware default: [1, v_hat/v_scale]), 'constant' ([1]) or 'paper' (Eq. 13 on measured states, raw SI); one of 'scaled', 'constant', 'paper'
+    regressor: 'scaled'
+    # 'nlms': normalised gradient; 'gradient': Eq. 20 law dtheta/dt = Gamma*(C xi)' e; one of 'nlms', 'gradient'
+    adaptation: 'nlms'
+    # nlms: step mu in (0, 2); gradient: Gamma (scalar times identity); a finite number in (0.0, 1e+30]
+    adaptation_rate: 0.1
+    # nlms: nu in mu*M^T e/(nu + |M|^2), in units of noise variance; a finite number in [0.0, 1e+30]
+    adaptation_regularisation: 1.0
+    # sigma-modification rate pulling theta_hat to 0 [1/s]; a finite number in [0.0, 10000.0]
+    leakage: 0.01
+    # projection: each theta_hat component kept in +-theta_bound [N*m]; a finite number in (0.0, 1000000000000.0]
+    theta_bound: 100.0
+    # v_scale of the 'scaled' regressor [rad/s]; a finite number in (0.0, 10.0]
+    velocity_scale: 5.0e-05
+    # Kalman design of the output-injection gain: white torque noise per sample (motor shaft), 1 sigma [N*m]; a finite number in (0.0, 1000000.0]
+    process_noise: 3.0
+    # use the measured velocity as a second output (weighted by its noise); true or false
+    use_velocity: true
+controller:
+  ros__parameters:
+    # 'sine' 10"sin t + 10", 'slope' 1"t + 1", 'tracking' constant-rate ramp; one of 'sine', 'slope', 'tracking'
+    reference: 'sine'
+    # sine reference amplitude [arcsec]; a finite number in [-1000000.0, 1000000.0]
+    sine_amplitude_arcsec: 10.0
+    # sine reference offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
+    sine_offset_arcsec: 10.0
+    # sine reference angular frequency [rad/s]; a finite number in (0.0, 1000.0]
+    sine_omega: 1.0
+    # slope reference rate [arcsec/s]; a finite number in [-1000000.0, 1000000.0]
+    slope_rate_arcsec_s: 1.0
+    # slope reference offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
+    slope_offset_arcsec: 1.0
+    # tracking ramp rate (sidereal: 15.041) [arcsec/s]; a finite number in [-1000000.0, 1000000.0]
+    tracking_rate_arcsec_s: 15.041
+    # tracking ramp offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
+    tracking_offset_arcsec: 0.0
+    # 'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 (default: Eq. 12 sampled at 1 kHz overshoots wind steps, see README); one of 'levant', 'quasi_continuous'
+    hosm_law: 'quasi_continuous'
+    # a in Eq. 12: voltage magnitude, <= voltage_limit [V]; a finite number in (0.0, 10000.0]
+    hosm_gain: 24.0
+    # inner coefficient (1 in Eq. 12); a finite number in (0.0, 1000000.0]
+    hosm_beta1: 1.0
+    # outer coefficient (2 in Eq. 12); a finite number in (0.0, 1000000.0]
+    hosm_beta2: 2.0
+    # s = theta - k(t) with theta from the 'observer' (filtered) or 'measured' encoder; one of 'observer', 'measured'
+    position_source: 'observer'

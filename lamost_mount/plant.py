@@ -1,0 +1,158 @@
+"""The azimuth mount: DC motor, friction drive, LuGre friction, wind (paper Eq. 4).
+
+State x = [theta, omega, T, z, E_R]:
+
+    theta' = omega                                   x1 = theta  [rad]   (load)
+    omega' = (T - d) / (J N)                         x2 = omega  [rad/s] (load)
+    T'     = -(R/L) T - (N Ke Kt / L) omega + (Kt/L) u   x3 = T [N*m] (motor torque)
+    z'     = LuGre bristle state (Eq. 3)             z  [rad]
+    E_R'   = R i^2,  i = T/Kt                        resistive loss [J]
+
+J is the inertia reflected to the motor shaft, J = J_load/N^2 + J_motor, so
+that J*N*omega' = T - d is Newton's law at the motor shaft (the motor turns at
+N*omega). With J read as the load inertia the gain 1/(J N) of Eq. 4 would be
+wrong by N^2. Accordingly d is the total disturbance referred to the motor
+shaft:
+
+    d = (F_friction(omega, z) + T_wind(t)) / N + Delta(theta)
+
+with friction and wind acting on the load and Delta the unmodeled dynamics,
+here motor cogging Delta = A_cog sin(n_cog N theta) [N*m]. The third line is
+the armature L i' = u - R i - Ke N omega multiplied by Kt.
+
+Integration: fixed-step RK4 with ``substeps`` sub-steps per call of
+:meth:`MountPlant.step`; u and the wind torque are held over the call (zero-
+order hold: the wind is redrawn on its own grid, evaluated at the start of
+each step). Plain Python floats: a 1 ms step with 10 sub-steps costs well under
+the 200 us budget of a 1 kHz real-time loop (see bench/bench_plant.py).
+"""
+from collections import namedtuple
+import math
+
+from .friction import LuGreFriction
+from .units import arcsec_to_rad
+from .wind import WindTorque, make_rng
+
+PlantTruth = namedtuple('PlantTruth', 't theta omega accel torque current disturbance '
+                                      'friction wind z copper_energy')
+
+
+class MountPlant:
+    """One azimuth axis of the mount; integrate with :meth:`step`."""
+
+    def __init__(self, J_load, gear_ratio, J_motor, Kt, Ke, R, L, voltage_limit,
+                 friction=None, wind=None, cogging_amplitude=0.0, cogging_periods=36,
+                 substeps=10, theta0=0.0):
+        for name, val in (('J_load', J_load), ('gear_ratio', gear_ratio), ('Kt', Kt),
+                          ('Ke', Ke), ('R', R), ('L', L), ('voltage_limit', voltage_limit)):
+            if not (math.isfinite(val) and val > 0):
+                raise ValueError(f'plant: {name} must be finite and > 0, got {val!r}')
+        if not (J_motor >= 0) or int(substeps) < 1:
+            raise ValueError('plant: J_motor must be >= 0 and substeps >= 1')
+        self.N = float(gear_ratio)
+        self.J_eq = J_load / self.N ** 2 + J_motor
+        self.Kt, self.Ke, self.R, self.L = float(Kt), float(Ke), float(R), float(L)
+        self.voltage_limit = float(voltage_limit)
+        self.friction = friction
+        self.wind = wind
+        self.cog_amp = float(cogging_amplitude)
+        self.cog_k = float(cogging_periods) * self.N
+        self.substeps = int(substeps)
+        # state
+        self.t = 0.0
+        self.theta, self.omega, self.T, self.z, self.E_R = float(theta0), 0.0, 0.0, 0.0, 0.0
+        self.u = 0.0
+        self.clamped = 0          # number of commands clamped to the limit
+
+    @classmethod
+    def from_scenario(cls, sc):
+        """Build the plant of a :class:`~lamost_mount.scenario.Scenario`."""
+        friction = None
+        if sc.friction_enabled:
+            friction = LuGreFriction(sc.Fc, sc.Fs, sc.stribeck_velocity, sc.sigma0,
+                                     sc.sigma1, sc.sigma2)
+        wind = WindTorque(sc.wind_constant_torque, sc.wind_gust_amplitude, sc.wind_hold_s,
+                          make_rng(sc.seed, 'wind'), enabled=sc.wind_enabled)
+        return cls(sc.J_load, sc.gear_ratio, sc.J_motor, sc.Kt, sc.Ke, sc.R, sc.L,
+                   sc.voltage_limit, friction=friction, wind=wind,
+                   cogging_amplitude=sc.cogging_amplitude,
+                   cogging_periods=sc.cogging_periods, substeps=sc.substeps,
+                   theta0=arcsec_to_rad(sc.initial_position_arcsec))
+
+    # ------------------------------------------------------------------
+    def _deriv(self, theta, omega, T, z, u, t_wind):
+        """Right-hand side; returns (theta', omega', T', z', E_R', d, F)."""
+        fr = self.friction
+        if fr is not None:
+            r = omega / fr.vs
+            g0 = fr.Fc + (fr.Fs - fr.Fc) * math.exp(-r * r)     # sigma0*g(v)
+            zd = omega - abs(omega) * fr.sigma0 * z / g0
+            F = fr.sigma0 * z + fr.sigma1 * zd + fr.sigma2 * omega
+        else:
+            zd = 0.0
+            F = 0.0
+        d = (F + t_wind) / self.N
+        if self.cog_amp:
+            d += self.cog_amp * math.sin(self.cog_k * theta)
+        L = self.L
+        i = T / self.Kt
+        return (omega,
+                (T - d) / (self.J_eq * self.N),
+                (-self.R * T - self.N * self.Ke * self.Kt * omega + self.Kt * u) / L,
+                zd,
+                self.R * i * i,
+                d, F)
+
+    def clamp(self, u):
+        """The voltage the drive can apply: u limited to +-voltage_limit.
+
+        Non-finite commands are refused (ValueError): they must never reach
+        the motor; callers filter them first.
+        """
+        u = float(u)
+        if not math.isfinite(u):
+            raise ValueError(f'plant: refusing non-finite drive voltage {u!r}')
+        lim = self.voltage_limit
+        if u > lim or u < -lim:
+            self.clamped += 1
+            return lim if u > 0 else -lim
+        return u
+
+    def step(self, u, dt):
+        """Apply voltage u [V] (clamped) for dt [s]; return the applied voltage."""
+        u = self.clamp(u)
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f'plant: dt must be finite and > 0, got {dt!r}')
+        self.u = u
+        tw = self.wind.torque(self.t) if self.wind is not None else 0.0
+        h = dt / self.substeps
+        h2 = 0.5 * h
+        x1, x2, x3, x4, x5 = self.theta, self.omega, self.T, self.z, self.E_R
+        f = self._deriv
+        for _ in range(self.substeps):
+            k1 = f(x1, x2, x3, x4, u, tw)
+            k2 = f(x1 + h2 * k1[0], x2 + h2 * k1[1], x3 + h2 * k1[2], x4 + h2 * k1[3], u, tw)
+            k3 = f(x1 + h2 * k2[0], x2 + h2 * k2[1], x3 + h2 * k2[2], x4 + h2 * k2[3], u, tw)
+            k4 = f(x1 + h * k3[0], x2 + h * k3[1], x3 + h * k3[2], x4 + h * k3[3], u, tw)
+            h6 = h / 6.0
+            x1 += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+            x2 += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+            x3 += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+            x4 += h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
+            x5 += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+        self.theta, self.omega, self.T, self.z, self.E_R = x1, x2, x3, x4, x5
+        self.t += dt
+        return u
+
+    def truth(self):
+        """Ground truth at the current time (for evaluation, never for control)."""
+        tw = self.wind.torque(self.t) if self.wind is not None else 0.0
+        k = self._deriv(self.theta, self.omega, self.T, self.z, self.u, tw)
+        return PlantTruth(self.t, self.theta, self.omega, k[1], self.T, self.T / self.Kt,
+                          k[5], k[6], tw, self.z, self.E_R)
+
+    def energy(self):
+        """Kinetic + magnetic energy [J]: J (N omega)^2 / 2 + L i^2 / 2."""
+        w_m = self.N * self.omega
+        i = self.T / self.Kt
+        return 0.5 * self.J_eq * w_m * w_m + 0.5 * self.L * i * i

@@ -1,0 +1,410 @@
+"""The parameter schema: every tunable of a run, its default, range and unit.
+
+One schema serves the offline simulator and the ROS nodes: the nodes declare
+their parameters from it (``ParameterDescriptor`` with description and range)
+and the YAML files in ``config/`` are ROS 2 parameter files
+(``node_name: ros__parameters: ...``) that :func:`load_scenario` also reads.
+
+Sections are node names. ``/**`` holds what every node needs (the sample rate,
+the physical mount and motor, the encoder noise the observer is designed for);
+``plant``, ``observer`` and ``controller`` hold their own parameters.
+
+Units: SI unless the key says otherwise (``*_arcsec`` and ``*_arcsec_s`` are
+arcseconds and arcseconds per second, converted on use).
+"""
+from dataclasses import dataclass
+import math
+
+COMMON = '/**'
+PLANT = 'plant'
+OBSERVER = 'observer'
+CONTROLLER = 'controller'
+SECTIONS = (COMMON, PLANT, OBSERVER, CONTROLLER)
+
+
+class ConfigError(ValueError):
+    """A configuration value was refused; the message names the key."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter: name, section, default, allowed range and meaning."""
+
+    name: str
+    section: str
+    default: object
+    description: str
+    unit: str = ''
+    lo: float = None            # lower bound (None: unbounded)
+    hi: float = None            # upper bound (None: unbounded)
+    lo_open: bool = False       # True: lo itself is not allowed
+    choices: tuple = None       # for string parameters
+
+    @property
+    def kind(self):
+        return type(self.default)
+
+    def range_text(self):
+        """Human text of the allowed values, used in every error message."""
+        if self.choices:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        if self.kind is bool:
+            return 'true or false'
+        lo = '-inf' if self.lo is None else repr(self.lo)
+        hi = 'inf' if self.hi is None else repr(self.hi)
+        left = '(' if (self.lo is None or self.lo_open) else '['
+        right = ')' if self.hi is None else ']'
+        what = 'an integer' if self.kind is int else 'a finite number'
+        return f'{what} in {left}{lo}, {hi}{right}'
+
+    def validate(self, value):
+        """Return ``value`` coerced to this parameter's type, or raise ConfigError."""
+        where = f"parameter '{self.name}'"
+        if self.kind is bool:
+            if not isinstance(value, bool):
+                raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+            return value
+        if self.kind is str:
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        if self.kind is int:
+            if isinstance(value, float):
+                if not value.is_integer():
+                    raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+                value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
+            raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        if self.hi is not None and value > self.hi:
+            raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        return value
+
+
+def _p(name, section, default, description, unit='', lo=None, hi=None,
+       lo_open=False, choices=None):
+    return Param(name, section, default, description, unit, lo, hi, lo_open, choices)
+
+
+_POS = dict(lo=0.0, lo_open=True)      # strictly positive
+_NONNEG = dict(lo=0.0)                 # zero or more
+
+PARAMS = (
+    # --- shared by every node -------------------------------------------
+    _p('rate_hz', COMMON, 1000.0, 'sample rate of encoder, observer and controller',
+       'Hz', lo=10.0, hi=20000.0),
+    _p('seed', COMMON, 1, 'seed of every random source (wind, encoder noise)', '',
+       lo=0, hi=2**32 - 1),
+    _p('duration_s', COMMON, 20.0, 'length of a run in simulated time', 's', lo=0.0,
+       lo_open=True, hi=1.0e6),
+    _p('settle_s', COMMON, 5.0, 'metrics are computed over t >= settle_s', 's', lo=0.0,
+       hi=1.0e6),
+    _p('J_load', COMMON, 3.0e5, 'azimuth load inertia about its axis', 'kg*m^2',
+       hi=1.0e9, **_POS),
+    _p('gear_ratio', COMMON, 100.0, 'N: motor speed / load speed (friction drive ratio)',
+       '', hi=1.0e5, **_POS),
+    _p('J_motor', COMMON, 0.2, 'motor rotor inertia', 'kg*m^2', hi=1.0e4, **_NONNEG),
+    _p('Kt', COMMON, 10.0, 'motor torque constant', 'N*m/A', hi=1.0e4, **_POS),
+    _p('Ke', COMMON, 10.0, 'motor back-EMF constant', 'V*s/rad', hi=1.0e4, **_POS),
+    _p('R', COMMON, 2.0, 'armature resistance', 'ohm', hi=1.0e4, **_POS),
+    _p('L', COMMON, 0.01, 'armature inductance', 'H', hi=100.0, **_POS),
+    _p('voltage_limit', COMMON, 48.0, 'drive voltage limit |u| <= voltage_limit', 'V',
+       hi=1.0e4, **_POS),
+    _p('position_noise_arcsec', COMMON, 0.001, 'encoder position white noise, 1 sigma',
+       'arcsec', hi=3600.0, **_NONNEG),
+    _p('velocity_noise_model', COMMON, 'differencing',
+       "'differencing': velocity noise sigma = sqrt(2)*position sigma*rate_hz "
+       "(as if differenced from position); 'white': velocity_noise_arcsec_s",
+       choices=('differencing', 'white')),
+    _p('velocity_noise_arcsec_s', COMMON, 1.4142135623730951,
+       "velocity white noise, 1 sigma, used when velocity_noise_model is 'white'",
+       'arcsec/s', hi=1.0e6, **_NONNEG),
+    # --- plant ------------------------------------------------------------
+    _p('substeps', PLANT, 10, 'RK4 integration sub-steps per sample', '', lo=1, hi=1000),
+    _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('encoder_resolution_arcsec', PLANT, 0.0, 'encoder quantisation step (0: none)',
+       'arcsec', hi=3600.0, **_NONNEG),
+    _p('friction_enabled', PLANT, True, 'LuGre friction on (Eq. 3)'),
+    _p('Fc', PLANT, 300.0, 'LuGre Coulomb friction (load side)', 'N*m', **_NONNEG,
+       hi=1.0e7),
+    _p('Fs', PLANT, 400.0, 'LuGre static (break-away) friction (load side), >= Fc', 'N*m',
+       **_NONNEG, hi=1.0e7),
+    _p('stribeck_velocity', PLANT, 2.0e-5, 'LuGre Stribeck velocity', 'rad/s', hi=10.0,
+       **_POS),
+    _p('sigma0', PLANT, 3.0e8, 'LuGre bristle stiffness (load side)', 'N*m/rad',
+       hi=1.0e14, **_POS),
+    _p('sigma1', PLANT, 2.0e6, 'LuGre bristle damping (load side)', 'N*m*s/rad',
+       hi=1.0e12, **_NONNEG),
+    _p('sigma2', PLANT, 1.0e5, 'LuGre viscous friction (load side)', 'N*m*s/rad',
+       hi=1.0e12, **_NONNEG),
+    _p('wind_enabled', PLANT, True, 'wind torque on (Eqs. 1-2)'),
+    _p('wind_constant_torque', PLANT, 200.0,
+       'Davenport constant part C_T*q*A*D (Eq. 1), load side', 'N*m', lo=-1.0e7, hi=1.0e7),
+    _p('wind_gust_amplitude', PLANT, 300.0,
+       'time-varying part (Eq. 2): uniform random in +-amplitude (paper, Sec. 5)', 'N*m',
+       **_NONNEG, hi=1.0e7),
+    _p('wind_hold_s', PLANT, 0.01, 'the gust torque is redrawn every wind_hold_s', 's',
+       hi=3600.0, **_POS),
+    _p('cogging_amplitude', PLANT, 0.05,
+       'unmodeled dynamics Delta: motor cogging torque amplitude (motor shaft)', 'N*m',
+       **_NONNEG, hi=1.0e4),
+    _p('cogging_periods', PLANT, 36, 'cogging periods per motor revolution', '', lo=1,
+       hi=10000),
+    # --- observer ---------------------------------------------------------
+    _p('regressor', OBSERVER, 'scaled',
+       "disturbance model: 'scaled' (noise-aware default: [1, v_hat/v_scale]), "
+       "'constant' ([1]) or 'paper' (Eq. 13 on measured states, raw SI)",
+       choices=('scaled', 'constant', 'paper')),
+    _p('adaptation', OBSERVER, 'nlms',
+       "'nlms': normalised gradient; 'gradient': Eq. 20 law dtheta/dt = Gamma*(C xi)' e",
+       choices=('nlms', 'gradient')),
+    _p('adaptation_rate', OBSERVER, 0.1,
+       'nlms: step mu in (0, 2); gradient: Gamma (scalar times identity)', '',
+       hi=1.0e30, **_POS),
+    _p('adaptation_regularisation', OBSERVER, 1.0,
+       'nlms: nu in mu*M^T e/(nu + |M|^2), in units of noise variance', '', hi=1.0e30,
+       **_NONNEG),
+    _p('leakage', OBSERVER, 0.01, 'sigma-modification rate pulling theta_hat to 0',
+       '1/s', hi=1.0e4, **_NONNEG),
+    _p('theta_bound', OBSERVER, 100.0,
+       'projection: each theta_hat component kept in +-theta_bound', 'N*m', hi=1.0e12,
+       **_POS),
+    _p('velocity_scale', OBSERVER, 5.0e-5, "v_scale of the 'scaled' regressor", 'rad/s',
+       hi=10.0, **_POS),
+    _p('process_noise', OBSERVER, 3.0,
+       'Kalman design of the output-injection gain: white torque noise per sample '
+       '(motor shaft), 1 sigma', 'N*m', hi=1.0e6, **_POS),
+    _p('use_velocity', OBSERVER, True,
+       'use the measured velocity as a second output (weighted by its noise)'),
+    # --- controller -------------------------------------------------------
+    _p('reference', CONTROLLER, 'sine', "'sine' 10\"sin t + 10\", 'slope' 1\"t + 1\", "
+       "'tracking' constant-rate ramp", choices=('sine', 'slope', 'tracking')),
+    _p('sine_amplitude_arcsec', CONTROLLER, 10.0, 'sine reference amplitude', 'arcsec',
+       lo=-1.0e6, hi=1.0e6),
+    _p('sine_offset_arcsec', CONTROLLER, 10.0, 'sine reference offset', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('sine_omega', CONTROLLER, 1.0, 'sine reference angular frequency', 'rad/s',
+       hi=1.0e3, **_POS),
+    _p('slope_rate_arcsec_s', CONTROLLER, 1.0, 'slope reference rate', 'arcsec/s',
+       lo=-1.0e6, hi=1.0e6),
+    _p('slope_offset_arcsec', CONTROLLER, 1.0, 'slope reference offset', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('tracking_rate_arcsec_s', CONTROLLER, 15.041, 'tracking ramp rate (sidereal: 15.041)',
+       'arcsec/s', lo=-1.0e6, hi=1.0e6),
+    _p('tracking_offset_arcsec', CONTROLLER, 0.0, 'tracking ramp offset', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('hosm_law', CONTROLLER, 'quasi_continuous',
+       "'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 "
+       "(default: Eq. 12 sampled at 1 kHz overshoots wind steps, see README)",
+       choices=('levant', 'quasi_continuous')),
+    _p('hosm_gain', CONTROLLER, 24.0, 'a in Eq. 12: voltage magnitude, <= voltage_limit',
+       'V', hi=1.0e4, **_POS),
+    _p('hosm_beta1', CONTROLLER, 1.0, 'inner coefficient (1 in Eq. 12)', '', hi=1.0e6,
+       **_POS),
+    _p('hosm_beta2', CONTROLLER, 2.0, 'outer coefficient (2 in Eq. 12)', '', hi=1.0e6,
+       **_POS),
+    _p('position_source', CONTROLLER, 'observer',
+       "s = theta - k(t) with theta from the 'observer' (filtered) or 'measured' encoder",
+       choices=('observer', 'measured')),
+)
+
+SCHEMA = {p.name: p for p in PARAMS}
+assert len(SCHEMA) == len(PARAMS), 'parameter names must be unique'
+
+
+def params_of(section):
+    """Parameters a node declares: the shared ones plus its own section's."""
+    return [p for p in PARAMS if p.section in (COMMON, section)]
+
+
+def defaults():
+    """Dictionary of every parameter at its default."""
+    return {p.name: p.default for p in PARAMS}
+
+
+def _check_cross(values):
+    """Constraints between parameters; raise ConfigError naming the key."""
+    if values['Fs'] < values['Fc']:
+        raise ConfigError(f"parameter 'Fs' must be >= Fc ({values['Fc']!r}), got "
+                          f"{values['Fs']!r}")
+    if values['hosm_gain'] > values['voltage_limit']:
+        raise ConfigError(f"parameter 'hosm_gain' must be in (0, voltage_limit="
+                          f"{values['voltage_limit']!r}], got {values['hosm_gain']!r}")
+    if values['adaptation'] == 'nlms' and values['adaptation_rate'] >= 2.0:
+        raise ConfigError("parameter 'adaptation_rate' must be in (0, 2) with "
+                          f"adaptation 'nlms', got {values['adaptation_rate']!r}")
+    if values['settle_s'] >= values['duration_s']:
+        raise ConfigError(f"parameter 'settle_s' must be < duration_s "
+                          f"({values['duration_s']!r}), got {values['settle_s']!r}")
+
+
+class Scenario:
+    """A validated, complete set of parameter values (attribute access)."""
+
+    def __init__(self, values=None, **overrides):
+        merged = defaults()
+        for src in (values or {}), overrides:
+            for key, val in src.items():
+                if key not in SCHEMA:
+                    raise ConfigError(f"unknown parameter '{key}'")
+                merged[key] = SCHEMA[key].validate(val)
+        _check_cross(merged)
+        self._values = merged
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__['_values'][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def as_dict(self):
+        return dict(self._values)
+
+    def replace(self, **overrides):
+        """A new Scenario with some values changed (validated)."""
+        return Scenario(self._values, **overrides)
+
+    # derived quantities ---------------------------------------------------
+    @property
+    def ts(self):
+        """Sample period [s]."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def J_eq(self):
+        """Inertia reflected to the motor shaft, J_load/N^2 + J_motor [kg*m^2]."""
+        return self.J_load / self.gear_ratio ** 2 + self.J_motor
+
+    @property
+    def position_noise(self):
+        """Encoder position noise, 1 sigma [rad]."""
+        from .units import arcsec_to_rad
+        return arcsec_to_rad(self.position_noise_arcsec)
+
+    @property
+    def velocity_noise(self):
+        """Encoder velocity noise, 1 sigma [rad/s]."""
+        from .units import arcsec_to_rad
+        if self.velocity_noise_model == 'differencing':
+            return math.sqrt(2.0) * self.position_noise * self.rate_hz
+        return arcsec_to_rad(self.velocity_noise_arcsec_s)
+
+
+def parse_param_file(data):
+    """Flatten a ROS 2 parameter-file mapping into ``{name: value}``.
+
+    ``data`` is the loaded YAML: ``{section: {'ros__parameters': {...}}}``.
+    Sections must be ``/**`` or a node name of this package; each key must
+    belong to the section it stands in (or to ``/**`` when it is a shared key).
+    """
+    if not isinstance(data, dict):
+        raise ConfigError('a parameter file must map node names to '
+                          "{'ros__parameters': {...}}")
+    flat = {}
+    for section, body in data.items():
+        if section not in SECTIONS:
+            raise ConfigError(f"unknown section '{section}' (allowed: "
+                              f"{', '.join(SECTIONS)})")
+        if not isinstance(body, dict) or set(body) != {'ros__parameters'}:
+            raise ConfigError(f"section '{section}' must hold exactly 'ros__parameters'")
+        params = body['ros__parameters'] or {}
+        if not isinstance(params, dict):
+            raise ConfigError(f"section '{section}': ros__parameters must be a mapping")
+        for key, val in params.items():
+            if key not in SCHEMA:
+                raise ConfigError(f"unknown parameter '{key}' in section '{section}'")
+            home = SCHEMA[key].section
+            if section != home and section != COMMON:
+                raise ConfigError(f"parameter '{key}' belongs to section '{home}', "
+                                  f"not '{section}'")
+            if key in flat and flat[key] != val:
+                raise ConfigError(f"parameter '{key}' is given twice with different "
+                                  'values')
+            flat[key] = val
+    return flat
+
+
+def load_scenario(path=None, **overrides):
+    """Load and validate a ROS 2 parameter file; ``None`` gives the defaults."""
+    values = {}
+    if path is not None:
+        import yaml
+        try:
+            with open(path, 'r', encoding='utf-8') as fh:
+                data = yaml.safe_load(fh)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f'{path}: not valid YAML: {exc}') from None
+        values = parse_param_file(data if data is not None else {})
+    try:
+        return Scenario(values, **overrides)
+    except ConfigError as exc:
+        where = f'{path}: ' if path else ''
+        raise ConfigError(f'{where}{exc}') from None
+
+
+def default_config_path():
+    """Path of the default scenario file (installed share/ or the source tree)."""
+    import os
+    here = os.path.dirname(os.path.abspath(__file__))
+    candidates = [os.path.join(os.path.dirname(here), 'config', 'default.yaml')]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(os.path.join(get_package_share_directory('lamost_mount'),
+                                       'config', 'default.yaml'))
+    except Exception:  # noqa: BLE001 - not installed in an ament prefix
+        pass
+    import sys
+    candidates.append(os.path.join(sys.prefix, 'share', 'lamost_mount', 'config',
+                                   'default.yaml'))
+    for cand in candidates:
+        if os.path.isfile(cand):
+            return cand
+    return None
+
+
+def _yaml_float(x):
+    """A float literal that YAML 1.1 (PyYAML) and rcl both read as a double."""
+    text = repr(float(x))
+    mant, _, exp = text.partition('e')
+    if '.' not in mant:
+        mant += '.0'
+    return mant + ('e' + exp if exp else '')
+
+
+def to_param_file(values, with_comments=True):
+    """ROS 2 parameter-file YAML text for ``values`` (a dict or Scenario).
+
+    Every key is written in its home section, so the file can be passed to
+    each node with ``--ros-args --params-file`` and read back by
+    :func:`load_scenario`.
+    """
+    if isinstance(values, Scenario):
+        values = values.as_dict()
+    lines = []
+    for section in SECTIONS:
+        params = [p for p in PARAMS if p.section == section and p.name in values]
+        if not params:
+            continue
+        lines.append(f"{section if section != COMMON else repr(COMMON)}:")
+        lines.append('  ros__parameters:')
+        for p in params:
+            val = values[p.name]
+            if isinstance(val, bool):
+                text = 'true' if val else 'false'
+            elif isinstance(val, str):
+                text = repr(val)
+            elif isinstance(val, float):
+                text = _yaml_float(val)
+            else:
+                text = str(val)
+            if with_comments:
+                unit = f' [{p.unit}]' if p.unit else ''
+                lines.append(f'    # {p.description}{unit}; {p.range_text()}')
+            lines.append(f'    {p.name}: {text}')
+    return '\n'.join(lines) + '\n'

@@ -1,0 +1,171 @@
+"""Offline closed-loop simulator: plant + encoder + observer + HOSM in one process.
+
+The paper's setting: observer and controller sampled at ``rate_hz`` with a
+zero-order hold on the voltage and no computation delay. Each sample k:
+
+    1. truth_k = plant state at t_k          (for scoring only)
+    2. y_k     = encoder(theta_k, omega_k)
+    3. est_k   = observer.correct(y_k)
+    4. u_k     = controller(k(t_k), est_k)   (s = theta_hat - k, s', s'' from est_k)
+    5. plant.step(u_k, Ts); observer.predict(u_k)
+
+The ROS nodes call the same classes in the same order (lamost_mount/nodes).
+
+Usage: ``lamost-mount-sim --reference sine --duration 20 --json out.json``
+(also ``python -m lamost_mount.sim``).
+"""
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from .encoder import Encoder
+from .hosm import HOSMController
+from .metrics import compute_metrics
+from .observer import AdaptiveObserver
+from .plant import MountPlant
+from .reference import make_reference
+from .scenario import ConfigError, default_config_path, load_scenario
+from .units import arcsec_to_rad
+from .wind import make_rng
+
+
+class ServoLoop:
+    """The sampled control loop of one scenario (all components, SI units)."""
+
+    def __init__(self, sc, reference=None):
+        self.sc = sc
+        self.ts = sc.ts
+        self.plant = MountPlant.from_scenario(sc)
+        self.encoder = Encoder(sc.position_noise, sc.velocity_noise,
+                               make_rng(sc.seed, 'encoder'),
+                               arcsec_to_rad(sc.encoder_resolution_arcsec))
+        self.observer = AdaptiveObserver.from_scenario(sc)
+        self.controller = HOSMController.from_scenario(sc)
+        self.reference = make_reference(sc, reference)
+        self.k = 0
+
+    def step(self):
+        """One sample; returns (truth, measurement, estimate, ref, applied u)."""
+        t = self.k * self.ts
+        truth = self.plant.truth()
+        y = self.encoder.measure(truth.theta, truth.omega)
+        est = self.observer.correct(*y)
+        ref = self.reference.derivatives(t)
+        pos = est.position if self.sc.position_source == 'observer' else y[0]
+        u = self.controller.compute(ref, pos, est.velocity, est.acceleration)
+        u = self.plant.step(u, self.ts)
+        self.observer.predict(u)
+        self.k += 1
+        return truth, y, est, ref, u
+
+
+TRACE_FIELDS = ('t', 'theta', 'omega', 'accel', 'disturbance', 'friction', 'wind',
+                'torque', 'pos_meas', 'vel_meas', 'pos_hat', 'vel_hat', 'acc_hat', 'd_hat',
+                'ref', 'ref_vel', 'voltage')
+
+
+def simulate(sc, reference=None, duration=None, progress=None):
+    """Run a scenario; return (metrics dict, traces dict of numpy arrays)."""
+    duration = sc.duration_s if duration is None else float(duration)
+    n = int(round(duration * sc.rate_hz))
+    loop = ServoLoop(sc, reference)
+    tr = {f: np.empty(n) for f in TRACE_FIELDS}
+    wall0 = time.perf_counter()
+    report_every = max(1, n // 20)
+    for k in range(n):
+        truth, y, est, ref, u = loop.step()
+        row = (truth.t, truth.theta, truth.omega, truth.accel, truth.disturbance,
+               truth.friction, truth.wind, truth.torque, y[0], y[1], est.position,
+               est.velocity, est.acceleration, est.disturbance, ref[0], ref[1], u)
+        for f, v in zip(TRACE_FIELDS, row):
+            tr[f][k] = v
+        if progress is not None and (k + 1) % report_every == 0:
+            progress(k + 1, n)
+    wall = time.perf_counter() - wall0
+    m = compute_metrics(tr['t'], tr['theta'] - tr['ref'], tr['disturbance'], tr['d_hat'],
+                        tr['accel'], tr['acc_hat'], tr['voltage'], sc.settle_s)
+    m.update({
+        'reference': reference or sc.reference,
+        'rate_hz': sc.rate_hz,
+        'duration_s': duration,
+        'seed': sc.seed,
+        'wall_time_s': wall,
+        'realtime_factor': duration / wall if wall > 0 else float('inf'),
+        'voltage_clamped': loop.plant.clamped,
+        'theta_hat_max_abs': float(np.max(np.abs(loop.observer.theta))),
+        'copper_energy_J': loop.plant.E_R,
+    })
+    return m, tr
+
+
+def format_summary(m):
+    return (f"{m['reference']:>8s} {m['rate_hz']:.0f} Hz seed {m['seed']}: "
+            f"position error RMS {m['position_error_rms_arcsec']:.5f}\" "
+            f"max {m['position_error_max_arcsec']:.5f}\" (t >= {m['settle_s']:g} s); "
+            f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, "
+            f"acceleration nrmse {m['acceleration_estimate_nrmse']:.3f}, "
+            f"voltage RMS {m['voltage_rms']:.2f} V; "
+            f"{m['duration_s']:g} s simulated in {m['wall_time_s']:.2f} s wall")
+
+
+def build_parser(prog='lamost-mount-sim'):
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
+    ap.add_argument('--config', help='ROS 2 parameter file (default: config/default.yaml)')
+    ap.add_argument('--reference', choices=('sine', 'slope', 'tracking'))
+    ap.add_argument('--duration', type=float, help='simulated seconds')
+    ap.add_argument('--settle', type=float, help='score from this time on [s]')
+    ap.add_argument('--rate', type=float, help='sample rate [Hz]')
+    ap.add_argument('--seed', type=int)
+    ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                    help='override any parameter (YAML value syntax), repeatable')
+    ap.add_argument('--json', metavar='PATH', help='write the metrics as JSON')
+    ap.add_argument('--quiet', action='store_true', help='no progress output')
+    return ap
+
+
+def scenario_from_args(args):
+    """Scenario from --config plus the command-line overrides."""
+    import yaml
+    over = {}
+    for item in args.set:
+        if '=' not in item:
+            raise ConfigError(f'--set expects KEY=VALUE, got {item!r}')
+        key, val = item.split('=', 1)
+        over[key.strip()] = yaml.safe_load(val)
+    for key, val in (('reference', args.reference), ('duration_s', args.duration),
+                     ('rate_hz', args.rate), ('seed', args.seed),
+                     ('settle_s', args.settle)):
+        if val is not None:
+            over[key] = val
+    return load_scenario(args.config or default_config_path(), **over)
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        sc = scenario_from_args(args)
+    except ConfigError as exc:
+        print(f'lamost-mount-sim: {exc}', file=sys.stderr)
+        return 2
+
+    def progress(k, n):
+        if not args.quiet:
+            print(f'\r  {100 * k // n:3d}% ({k * sc.ts:.1f} s simulated)', end='',
+                  file=sys.stderr, flush=True)
+
+    m, _ = simulate(sc, progress=progress)
+    if not args.quiet:
+        print(file=sys.stderr)
+    print(format_summary(m))
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as fh:
+            json.dump(m, fh, indent=2, sort_keys=True)
+            fh.write('\n')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

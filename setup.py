@@ -1,0 +1,43 @@
+"""ament_python package lamost_mount (also a plain pip-installable package).
+
+On a ROS 2 install, ``colcon build`` puts the node executables in
+lib/lamost_mount (setup.cfg) so that ``ros2 run lamost_mount plant`` finds
+them. ``pip install .`` puts the same entry points on PATH.
+"""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'lamost_mount'
+
+NODES = ['plant', 'observer', 'controller']
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    python_requires='>=3.10',
+    install_requires=['setuptools', 'numpy', 'pyyaml'],
+    extras_require={
+        # ROS 2 Jazzy from PyPI wheels, for machines without a ROS 2 install.
+        # On a ROS 2 install these come from the distribution instead.
+        'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
+        'test': ['pytest'],
+    },
+    zip_safe=True,
+    maintainer='lamost_mount developers',
+    maintainer_email='lamost-mount@example.com',
+    description='LAMOST azimuth mount servo emulation: adaptive observer + HOSM, rclpy nodes',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'lamost-mount-sim = lamost_mount.sim:main',
+        ],
+    },
+)
