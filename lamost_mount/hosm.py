@@ -19,7 +19,7 @@ import math
 
 
 def _sign(x):
-    return (x > 0) - (x < 0)
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
 
 def levant3(s, s1, s2, beta1=1.0, beta2=2.0):

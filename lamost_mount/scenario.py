@@ -300,8 +300,9 @@ def parse_param_file(data):
     """Flatten a ROS 2 parameter-file mapping into ``{name: value}``.
 
     ``data`` is the loaded YAML: ``{section: {'ros__parameters': {...}}}``.
-    Sections must be ``/**`` or a node name of this package; each key must
-    belong to the section it stands in (or to ``/**`` when it is a shared key).
+    Sections must be ``/**`` or a node name of this package. A shared key
+    stands in ``/**`` only (so every node sees the same mount); a node's own
+    key stands in its section or in ``/**``.
     """
     if not isinstance(data, dict):
         raise ConfigError('a parameter file must map node names to '
@@ -323,9 +324,6 @@ def parse_param_file(data):
             if section != home and section != COMMON:
                 raise ConfigError(f"parameter '{key}' belongs to section '{home}', "
                                   f"not '{section}'")
-            if key in flat and flat[key] != val:
-                raise ConfigError(f"parameter '{key}' is given twice with different "
-                                  'values')
             flat[key] = val
     return flat
 

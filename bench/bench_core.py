@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Speed of the core library: one plant step, one observer+controller sample,
+and the offline simulator's simulated-seconds per wall-second.
+
+    python bench/bench_core.py [--rate 1000] [--substeps 10]
+
+Prints median and p99 per call in microseconds (time.perf_counter_ns).
+"""
+import argparse
+import platform
+import time
+
+import numpy as np
+
+from lamost_mount.hosm import HOSMController
+from lamost_mount.observer import AdaptiveObserver
+from lamost_mount.plant import MountPlant
+from lamost_mount.reference import make_reference
+from lamost_mount.scenario import Scenario
+from lamost_mount.sim import simulate
+
+
+def timed(fn, n):
+    out = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter_ns()
+        fn(i)
+        out[i] = (time.perf_counter_ns() - t0) / 1000.0
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--substeps', type=int, default=10)
+    ap.add_argument('--steps', type=int, default=20000)
+    args = ap.parse_args()
+    sc = Scenario(rate_hz=args.rate, substeps=args.substeps)
+    print(f'# {platform.node()} {platform.processor() or platform.machine()}, '
+          f'Python {platform.python_version()}, {time.strftime("%Y-%m-%d")}')
+
+    plant = MountPlant.from_scenario(sc)
+    us = timed(lambda i: plant.step(3.0 * np.sin(i * 1e-3), sc.ts), args.steps)
+    print(f'plant step ({sc.substeps} RK4 sub-steps of {sc.ts / sc.substeps * 1e6:.0f} us): '
+          f'median {np.median(us):.1f} us, p99 {np.percentile(us, 99):.1f} us '
+          f'(budget at {sc.rate_hz:.0f} Hz: {1e6 / sc.rate_hz:.0f} us)')
+
+    obs = AdaptiveObserver.from_scenario(sc)
+    ctrl = HOSMController.from_scenario(sc)
+    ref = make_reference(sc)
+
+    def sample(i):
+        est = obs.correct(1e-6 * np.sin(i * 1e-3), 1e-6)
+        u = ctrl.compute(ref.derivatives(i * sc.ts), est.position, est.velocity,
+                         est.acceleration)
+        obs.predict(u)
+    us = timed(sample, args.steps)
+    print(f'observer correct+predict + HOSM: median {np.median(us):.1f} us, '
+          f'p99 {np.percentile(us, 99):.1f} us')
+
+    for reference in ('sine', 'slope'):
+        m, _ = simulate(Scenario(rate_hz=args.rate, substeps=args.substeps),
+                        reference=reference)
+        print(f'offline sim {reference}: {m["duration_s"]:.0f} s simulated in '
+              f'{m["wall_time_s"]:.2f} s wall = {m["realtime_factor"]:.1f}x real time')
+
+
+if __name__ == '__main__':
+    main()
