@@ -206,6 +206,16 @@ class AdaptiveObserver:
         return Estimate(float(xf[0]), float(xf[1]), acc, float(xf[2]), d_hat,
                         float(e[0]))
 
+    def lookahead(self, u):
+        """One-step prediction of the estimate at k+1 (state unchanged).
+
+        u [V] is the voltage applied over [t_k, t_k+1); used for delay
+        compensation when the command being computed acts one sample late."""
+        d_hat = float(self._phi @ self.theta)
+        xp = self.F @ self._xf + self.G * float(u) + self.H * d_hat
+        return Estimate(float(xp[0]), float(xp[1]), float(self.a1 * (xp[2] - d_hat)),
+                        float(xp[2]), d_hat, 0.0)
+
     def predict(self, u):
         """Time update with the voltage u [V] applied over [k, k+1)."""
         if self.x is None:

@@ -124,6 +124,17 @@ PARAMS = (
     _p('velocity_noise_arcsec_s', COMMON, 1.4142135623730951,
        "velocity white noise, 1 sigma, used when velocity_noise_model is 'white'",
        'arcsec/s', hi=1.0e6, **_NONNEG),
+    _p('mode', COMMON, 'lockstep',
+       "ROS graph timing: 'lockstep' (the plant steps when the command for the sample "
+       "arrived; reproducible) or 'realtime' (the plant runs on the wall clock)",
+       choices=('lockstep', 'realtime')),
+    _p('command_delay_steps', COMMON, 0,
+       'offline simulator and lockstep plant: a command answering sample k is applied '
+       'over [t_k+D, t_k+D+1) (realtime has at least 1 by transport)', 'samples',
+       lo=0, hi=100),
+    _p('delay_compensation', COMMON, False,
+       'observer publishes its one-step prediction (with the voltage already applied '
+       'over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay'),
     # --- plant ------------------------------------------------------------
     _p('substeps', PLANT, 10, 'RK4 integration sub-steps per sample', '', lo=1, hi=1000),
     _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',
@@ -239,6 +250,11 @@ def _check_cross(values):
     if values['adaptation'] == 'nlms' and values['adaptation_rate'] >= 2.0:
         raise ConfigError("parameter 'adaptation_rate' must be in (0, 2) with "
                           f"adaptation 'nlms', got {values['adaptation_rate']!r}")
+    if values['delay_compensation'] and values['mode'] == 'lockstep' \
+            and values['command_delay_steps'] != 1:
+        raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = 1 "
+                          "in lockstep mode (it predicts one sample ahead), got "
+                          f"command_delay_steps={values['command_delay_steps']!r}")
     if values['settle_s'] >= values['duration_s']:
         raise ConfigError(f"parameter 'settle_s' must be < duration_s "
                           f"({values['duration_s']!r}), got {values['settle_s']!r}")

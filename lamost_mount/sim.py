@@ -9,12 +9,17 @@ zero-order hold on the voltage and no computation delay. Each sample k:
     4. u_k     = controller(k(t_k), est_k)   (s = theta_hat - k, s', s'' from est_k)
     5. plant.step(u_k, Ts); observer.predict(u_k)
 
+With command_delay_steps = D the command of step 4 is applied D samples later
+(D = 1 is what the realtime ROS graph has); delay_compensation then makes
+step 4 aim at the observer's one-step prediction and k(t_k+1).
+
 The ROS nodes call the same classes in the same order (lamost_mount/nodes).
 
 Usage: ``lamost-mount-sim --reference sine --duration 20 --json out.json``
 (also ``python -m lamost_mount.sim``).
 """
 import argparse
+from collections import deque
 import json
 import sys
 import time
@@ -46,6 +51,8 @@ class ServoLoop:
         self.controller = HOSMController.from_scenario(sc)
         self.reference = make_reference(sc, reference)
         self.k = 0
+        # commands waiting to be applied (command_delay_steps of them)
+        self.pending = deque([0.0] * sc.command_delay_steps)
 
     def step(self):
         """One sample; returns (truth, measurement, estimate, ref, applied u)."""
@@ -54,9 +61,19 @@ class ServoLoop:
         y = self.encoder.measure(truth.theta, truth.omega)
         est = self.observer.correct(*y)
         ref = self.reference.derivatives(t)
-        pos = est.position if self.sc.position_source == 'observer' else y[0]
-        u = self.controller.compute(ref, pos, est.velocity, est.acceleration)
-        u = self.plant.step(u, self.ts)
+        ctl_est, ctl_ref = est, ref
+        if self.sc.delay_compensation:
+            # the command acts from t_k+1: aim at the state and reference there
+            u_now = self.pending[0] if self.pending else self.plant.u
+            ctl_est = self.observer.lookahead(u_now)
+            ctl_ref = self.reference.derivatives(t + self.ts)
+        pos = ctl_est.position
+        if self.sc.position_source == 'measured':
+            pos = y[0] + (ctl_est.position - est.position)
+        u_cmd = self.controller.compute(ctl_ref, pos, ctl_est.velocity,
+                                        ctl_est.acceleration)
+        self.pending.append(u_cmd)
+        u = self.plant.step(self.pending.popleft(), self.ts)
         self.observer.predict(u)
         self.k += 1
         return truth, y, est, ref, u

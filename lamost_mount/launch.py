@@ -1,0 +1,278 @@
+"""lamost-mount-launch: run the plant, observer and controller nodes as a graph.
+
+Starts the three nodes as separate processes with one parameter file, on an
+isolated ROS_DOMAIN_ID (unless --domain-id or ROS_DOMAIN_ID is given) with
+localhost-only discovery (unless ROS_AUTOMATIC_DISCOVERY_RANGE is set), waits
+for discovery by polling the graph, runs for the scenario's duration (or until
+Ctrl-C), shows progress, stops every node (SIGINT, then SIGTERM, then SIGKILL;
+children also get SIGTERM if the launcher itself dies) and prints the metrics.
+
+Usage: ``lamost-mount-launch --mode lockstep --reference sine --duration 20``
+(also ``python -m lamost_mount.launch``).
+"""
+import argparse
+import ctypes
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+from .scenario import ConfigError, to_param_file
+from .sim import build_parser, scenario_from_args
+
+NODES = ('plant', 'observer', 'controller')
+DISCOVERY_TIMEOUT_S = 30.0
+
+
+def _pdeathsig():
+    """In the child: get SIGTERM when the launcher dies (Linux prctl)."""
+    try:
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(1, signal.SIGTERM)          # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def node_command(name, params_file, extra=()):
+    """argv starting node ``name`` with the current interpreter."""
+    return [sys.executable, '-m', f'lamost_mount.nodes.{name}_node', '--ros-args',
+            '--params-file', params_file, *extra]
+
+
+class Graph:
+    """The three node processes of a run and their shutdown."""
+
+    def __init__(self, params_file, env, log_dir):
+        self.procs = {}
+        self.logs = {}
+        for name in NODES:
+            log = open(os.path.join(log_dir, f'{name}.log'), 'wb')
+            self.logs[name] = log
+            self.procs[name] = subprocess.Popen(
+                node_command(name, params_file), env=env, stdout=log,
+                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                start_new_session=True, preexec_fn=_pdeathsig)
+
+    def dead(self):
+        """{name: returncode} of nodes that exited."""
+        return {n: p.returncode for n, p in self.procs.items() if p.poll() is not None}
+
+    def stop(self, timeout=5.0):
+        """Stop every node; escalate SIGINT -> SIGTERM -> SIGKILL; reap all."""
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0),
+                          (signal.SIGKILL, 2.0)):
+            alive = [p for p in self.procs.values() if p.poll() is None]
+            if not alive:
+                break
+            for p in alive:
+                try:
+                    os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+            end = time.monotonic() + wait
+            for p in alive:
+                try:
+                    p.wait(timeout=max(0.0, end - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    pass
+        for log in self.logs.values():
+            log.close()
+        return {n: p.returncode for n, p in self.procs.items()}
+
+
+def pick_domain_id(args_domain):
+    if args_domain is not None:
+        return int(args_domain)
+    env = os.environ.get('ROS_DOMAIN_ID')
+    if env not in (None, ''):
+        return int(env)
+    return random.SystemRandom().randint(1, 101)
+
+
+def wait_for_graph(node, procs, timeout=DISCOVERY_TIMEOUT_S):
+    """Poll the ROS graph until the three nodes are visible; raise on timeout/death."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        names = set(node.get_node_names())
+        if all(n in names for n in NODES):
+            return
+        if procs.dead():
+            raise RuntimeError(f'node exited during discovery: {procs.dead()}')
+        time.sleep(0.05)
+    raise RuntimeError(f'discovery timed out after {timeout:.0f} s; visible nodes: '
+                       f'{sorted(node.get_node_names())}')
+
+
+def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None):
+    """Run the node graph on scenario ``sc``; return the metrics dict."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from .nodes.recorder_node import RecorderNode
+
+    domain = pick_domain_id(domain_id)
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '1')
+    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
+    own_logs = log_dir is None
+    log_dir = log_dir or tempfile.mkdtemp(prefix='lamost_mount_')
+    params_file = os.path.join(log_dir, 'params.yaml')
+    with open(params_file, 'w', encoding='utf-8') as fh:
+        fh.write(to_param_file(sc, with_comments=False))
+    n_steps = int(round(sc.duration_s * sc.rate_hz))
+    if timeout_s is None:
+        timeout_s = 60.0 + (sc.duration_s * 20.0 if sc.mode == 'lockstep'
+                            else sc.duration_s * 1.5)
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    recorder = RecorderNode(sc.rate_hz, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(recorder)
+    spin = threading.Thread(target=executor.spin, daemon=True)
+    spin.start()
+    graph = Graph(params_file, env, log_dir)
+    wall0 = time.monotonic()
+    interrupted = False
+    failure = None
+    try:
+        wait_for_graph(recorder, graph)
+        t_discovered = time.monotonic() - wall0
+        last_print = 0.0
+        while True:
+            time.sleep(0.05)
+            status = recorder.plant_status()
+            done = status.get('finished') == 'True' and recorder.truth_samples() >= n_steps
+            if done:
+                break
+            dead = graph.dead()
+            if dead:
+                failure = f'node(s) exited during the run: {dead}'
+                break
+            now = time.monotonic()
+            if now - wall0 > timeout_s:
+                failure = f'run timed out after {timeout_s:.0f} s'
+                break
+            tty = sys.stderr.isatty()
+            if progress and now - last_print >= (1.0 if tty else 10.0):
+                last_print = now
+                k = recorder.truth_samples()
+                print(f'{chr(13) if tty else ""}  {sc.mode}: {k / sc.rate_hz:6.1f} / '
+                      f'{sc.duration_s:g} s simulated, {now - wall0:6.1f} s wall',
+                      end='' if tty else '\n', file=sys.stderr, flush=True)
+        # let the last samples of the other topics arrive
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end and any(len(v) < recorder.truth_samples() - 1
+                                             for v in recorder.raw.values()):
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        codes = graph.stop()
+        if progress:
+            print(file=sys.stderr)
+    wall = time.monotonic() - wall0
+    status = recorder.plant_status()
+    try:
+        m, _, _ = recorder.score(sc.settle_s, n_steps)
+    except (RuntimeError, ValueError) as exc:
+        m = {'error': str(exc)}
+    executor.shutdown()
+    recorder.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+    def num(key, default=0.0):
+        try:
+            return float(status.get(key, default))
+        except ValueError:
+            return default
+
+    m.update({
+        'mode': sc.mode, 'reference': sc.reference, 'rate_hz': sc.rate_hz,
+        'seed': sc.seed, 'duration_s': sc.duration_s,
+        'sim_time_s': num('sim_time_s'), 'wall_time_s': wall,
+        'run_wall_time_s': num('wall_time_s'),
+        'discovery_s': locals().get('t_discovered', float('nan')),
+        'late_commands': int(num('late_commands')),
+        'missed_commands': int(num('missed_commands')),
+        'late_ticks': int(num('late_ticks')),
+        'rejected_commands': int(num('rejected_nonfinite') + num('rejected_future')),
+        'resent_samples': int(num('resent')),
+        'achieved_rate_hz': num('achieved_rate_hz'),
+        'domain_id': domain, 'exit_codes': codes, 'interrupted': interrupted,
+        'delay_compensation': sc.delay_compensation,
+    })
+    if failure:
+        m['failure'] = failure
+        m['logs'] = log_dir
+    elif own_logs and not interrupted:
+        for name in os.listdir(log_dir):
+            os.unlink(os.path.join(log_dir, name))
+        os.rmdir(log_dir)
+    return m
+
+
+def format_graph_summary(m):
+    if 'position_error_rms_arcsec' not in m:
+        return f"{m['mode']}: no result ({m.get('error', m.get('failure'))})"
+    return (f"{m['mode']} graph, {m['reference']}, {m['rate_hz']:.0f} Hz, seed {m['seed']}: "
+            f"position error RMS {m['position_error_rms_arcsec']:.5f}\" max "
+            f"{m['position_error_max_arcsec']:.5f}\" (t >= {m['settle_s']:g} s); "
+            f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, acceleration nrmse "
+            f"{m['acceleration_estimate_nrmse']:.3f}, voltage RMS {m['voltage_rms']:.2f} V; "
+            f"{m['sim_time_s']:.1f} s simulated in {m['run_wall_time_s']:.1f} s "
+            f"({m['achieved_rate_hz']:.0f} samples/s), late {m['late_commands']}, "
+            f"missed {m['missed_commands']}")
+
+
+def main(argv=None):
+    ap = build_parser('lamost-mount-launch')
+    ap.description = __doc__.split('\n')[0]
+    ap.add_argument('--mode', choices=('lockstep', 'realtime'))
+    ap.add_argument('--delay-compensation', action='store_true',
+                    help='observer one-step prediction (realtime; lockstep with '
+                         'command_delay_steps = 1)')
+    ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: isolated)')
+    args = ap.parse_args(argv)
+    extra = []
+    if args.mode:
+        extra.append(f'mode={args.mode}')
+    if args.delay_compensation:
+        extra.append('delay_compensation=true')
+    args.set = extra + args.set
+    try:
+        sc = scenario_from_args(args)
+    except ConfigError as exc:
+        print(f'lamost-mount-launch: {exc}', file=sys.stderr)
+        return 2
+    stop = {'n': 0}
+
+    def on_term(signum, frame):
+        stop['n'] += 1
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, on_term)
+    m = run_graph(sc, domain_id=args.domain_id, progress=not args.quiet)
+    print(format_graph_summary(m))
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as fh:
+            json.dump(m, fh, indent=2, sort_keys=True, default=str)
+            fh.write('\n')
+    if 'failure' in m:
+        print(f"lamost-mount-launch: {m['failure']} (logs in {m.get('logs')})",
+              file=sys.stderr)
+        return 1
+    if m.get('interrupted'):
+        return 130
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

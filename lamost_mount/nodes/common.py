@@ -1,0 +1,184 @@
+"""Glue shared by the nodes: parameters from the schema, QoS, stamps, diagnostics.
+
+Topic names (remappable with ``--ros-args -r``), all stamped with the time of
+the encoder sample they derive from (t_k = k / rate_hz, the plant's /clock):
+
+    /mount/encoder                sensor_msgs/JointState     plant -> observer, controller
+    /mount/applied_voltage        geometry_msgs/Vector3Stamped   plant: V over [t_k, t_k+1)
+    /mount/drive_voltage          geometry_msgs/Vector3Stamped   controller -> plant
+    /mount/observer/state         sensor_msgs/JointState     observer -> controller
+    /mount/observer/acceleration  geometry_msgs/AccelStamped observer -> controller
+    /mount/observer/disturbance   geometry_msgs/WrenchStamped observer
+    /mount/reference              sensor_msgs/JointState     controller
+    /mount/truth                  sensor_msgs/JointState     plant (evaluation only)
+    /mount/truth/acceleration     geometry_msgs/AccelStamped plant (evaluation only)
+    /mount/truth/disturbance      geometry_msgs/WrenchStamped plant (evaluation only)
+    /clock, /diagnostics
+"""
+import math
+import signal
+import sys
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..scenario import ConfigError, Scenario, params_of
+
+JOINT = 'azimuth'
+
+TOPICS = {
+    'encoder': '/mount/encoder',
+    'applied_voltage': '/mount/applied_voltage',
+    'drive_voltage': '/mount/drive_voltage',
+    'observer_state': '/mount/observer/state',
+    'observer_acceleration': '/mount/observer/acceleration',
+    'observer_disturbance': '/mount/observer/disturbance',
+    'reference': '/mount/reference',
+    'truth': '/mount/truth',
+    'truth_acceleration': '/mount/truth/acceleration',
+    'truth_disturbance': '/mount/truth/disturbance',
+    'clock': '/clock',
+    'diagnostics': '/diagnostics',
+}
+
+#: every data topic: reliable, volatile, deep enough that a recorder lagging
+#: by a second at 1 kHz loses nothing (the lockstep chain itself needs depth 1).
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.BEST_EFFORT)
+DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE)
+
+
+# --------------------------------------------------------------------------- stamps
+class SampleClock:
+    """Sample index <-> stamp for a fixed rate (integer nanoseconds, exact)."""
+
+    def __init__(self, rate_hz):
+        self.rate = float(rate_hz)
+        self.ts = 1.0 / self.rate
+
+    def stamp_ns(self, k):
+        return int(round(k * 1e9 / self.rate))
+
+    def index(self, stamp):
+        """Sample index of a builtin_interfaces/Time stamp."""
+        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        return int(round(ns * self.rate / 1e9))
+
+    def to_msg(self, k, stamp):
+        ns = self.stamp_ns(k)
+        stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
+        return stamp
+
+
+# ----------------------------------------------------------------------- parameters
+def descriptor(p, read_only=False):
+    """ParameterDescriptor for a schema Param (description, unit, range)."""
+    unit = f' [{p.unit}]' if p.unit else ''
+    d = ParameterDescriptor(name=p.name, description=f'{p.description}{unit}',
+                            additional_constraints=f'{p.range_text()}',
+                            read_only=read_only)
+    if p.kind is float and p.lo is not None and p.hi is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.lo),
+                                                     to_value=float(p.hi), step=0.0)]
+    elif p.kind is int and p.lo is not None and p.hi is not None:
+        d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi), step=1)]
+    return d
+
+
+class ParamBinding:
+    """Declares a node's schema parameters and keeps a validated Scenario.
+
+    ``runtime`` names the parameters that may change while running; the others
+    are read-only after start-up. Every change is validated with the schema
+    (range and cross-constraints) and refused with the key and range named.
+    """
+
+    def __init__(self, node, section, runtime=(), on_change=None):
+        self.node = node
+        self.runtime = set(runtime)
+        self.on_change = on_change
+        values = {}
+        for p in params_of(section):
+            node.declare_parameter(p.name, p.default,
+                                   descriptor(p, read_only=p.name not in self.runtime))
+            values[p.name] = node.get_parameter(p.name).value
+        self.scenario = Scenario(values)     # raises ConfigError at start-up
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def _on_set(self, params):
+        changes = {p.name: p.value for p in params if p.name in self.scenario.as_dict()}
+        for name in changes:
+            if name not in self.runtime:
+                return SetParametersResult(successful=False,
+                                           reason=f"parameter '{name}' is read-only while "
+                                                  'running; restart the node to change it')
+        try:
+            new = self.scenario.replace(**changes)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.scenario = new
+        if self.on_change is not None and changes:
+            self.on_change(new, changes)
+        return SetParametersResult(successful=True)
+
+
+# ----------------------------------------------------------------------- validation
+def finite(*values):
+    return all(isinstance(v, float) and math.isfinite(v) for v in values)
+
+
+def joint_sample(msg):
+    """(position, velocity) of the azimuth joint in a JointState, or None if invalid."""
+    try:
+        i = list(msg.name).index(JOINT)
+        pos, vel = float(msg.position[i]), float(msg.velocity[i])
+    except (ValueError, IndexError):
+        return None
+    return (pos, vel) if finite(pos, vel) else None
+
+
+# ----------------------------------------------------------------------- diagnostics
+def diag_status(name, level, message, values):
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+    st = DiagnosticStatus(name=name, hardware_id=JOINT, message=message)
+    st.level = bytes([level]) if isinstance(level, int) else level
+    st.values = [KeyValue(key=k, value=(f'{v:.6g}' if isinstance(v, float) else str(v)))
+                 for k, v in values.items()]
+    return st
+
+
+# ----------------------------------------------------------------------- entry point
+def run_node(factory, args=None):
+    """Init, spin, clean shutdown (KeyboardInterrupt / ExternalShutdownException)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    rclpy.init(args=args)
+    # SIGTERM (from a launcher) shuts down like Ctrl-C.
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except ConfigError as exc:
+        print(f'[{factory.__name__}] refused configuration: {exc}', file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            except Exception:  # noqa: BLE001 - best effort at shutdown
+                pass
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

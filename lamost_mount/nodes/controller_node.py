@@ -1,0 +1,179 @@
+"""Controller node: reference generator + third-order HOSM (lamost_mount.hosm).
+
+For each observer estimate stamped t (state and acceleration, joined by stamp)
+it computes s = theta_hat - k(t), s' = omega_hat - k'(t), s'' = a_hat - k''(t)
+and publishes the drive voltage stamped t (the time from which it is meant to
+act) and the reference k(t). With position_source = 'measured' it waits for
+the encoder sample of the same stamp and uses the measured position for s.
+
+Stale or out-of-order estimates are refused and counted; a repeated estimate
+(the plant re-sent a sample) is answered with the same command.
+
+Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
+"""
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import AccelStamped, Vector3Stamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from ..hosm import HOSMController
+from ..reference import make_reference
+from ..scenario import CONTROLLER
+from ..units import rad_to_arcsec
+from .common import (DATA_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
+                     diag_status, finite, joint_sample, run_node)
+
+RUNTIME = ('hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
+           'sine_amplitude_arcsec', 'sine_offset_arcsec', 'sine_omega',
+           'slope_rate_arcsec_s', 'slope_offset_arcsec', 'tracking_rate_arcsec_s',
+           'tracking_offset_arcsec')
+KEEP = 50
+
+
+class ControllerNode(Node):
+    """HOSM position controller of the azimuth axis."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault('parameter_overrides', [Parameter('use_sim_time', value=True)])
+        super().__init__('controller', **kwargs)
+        self.params = ParamBinding(self, CONTROLLER, runtime=RUNTIME,
+                                   on_change=self._on_params)
+        sc = self.sc = self.params.scenario
+        if sc.position_source == 'measured' and sc.delay_compensation:
+            from ..scenario import ConfigError
+            raise ConfigError("parameter 'position_source' must be 'observer' with "
+                              'delay_compensation (the measurement is a sample old)')
+        self.sclock = SampleClock(sc.rate_hz)
+        self.ctrl = HOSMController.from_scenario(sc)
+        self.ref = make_reference(sc)
+        self.measured = sc.position_source == 'measured'
+        self.states, self.accels, self.encs = {}, {}, {}
+        self.last_idx = None
+        self.cache = None
+        self.err_sum2 = 0.0
+        self.err_n = 0
+        self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0)
+        self.pub_cmd = self.create_publisher(Vector3Stamped, TOPICS['drive_voltage'],
+                                             DATA_QOS)
+        self.pub_ref = self.create_publisher(JointState, TOPICS['reference'], DATA_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
+                                              DIAG_QOS)
+        self.create_subscription(JointState, TOPICS['observer_state'], self._on_state,
+                                 DATA_QOS)
+        self.create_subscription(AccelStamped, TOPICS['observer_acceleration'],
+                                 self._on_accel, DATA_QOS)
+        if self.measured:
+            self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder,
+                                     DATA_QOS)
+        self._m_cmd = Vector3Stamped()
+        self._m_ref = JointState(name=[JOINT])
+        self._m_cmd.header.frame_id = JOINT
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_params(self, sc, changes):
+        self.ctrl = HOSMController.from_scenario(sc)
+        self.ref = make_reference(sc)
+        self.sc = sc
+        self.get_logger().info(f'applied at runtime: {changes}')
+
+    # ------------------------------------------------------------------ inputs
+    def _store(self, table, idx, value):
+        if self.last_idx is not None and idx < self.last_idx:
+            self.stats['rejected_stale'] += 1
+            return
+        if self.last_idx is not None and idx == self.last_idx:
+            if self.cache is not None and table is self.states:
+                self.stats['duplicates'] += 1
+                self._publish(*self.cache)
+            return
+        table[idx] = value
+        if len(table) > KEEP:
+            del table[min(table)]
+        self._try(idx)
+
+    def _on_state(self, msg):
+        sample = joint_sample(msg)
+        if sample is None:
+            self.stats['rejected_invalid'] += 1
+            return
+        self._store(self.states, self.sclock.index(msg.header.stamp), sample)
+
+    def _on_accel(self, msg):
+        a = msg.accel.angular.z
+        if not finite(a):
+            self.stats['rejected_invalid'] += 1
+            return
+        self._store(self.accels, self.sclock.index(msg.header.stamp), a)
+
+    def _on_encoder(self, msg):
+        sample = joint_sample(msg)
+        if sample is None:
+            self.stats['rejected_invalid'] += 1
+            return
+        self._store(self.encs, self.sclock.index(msg.header.stamp), sample[0])
+
+    # ------------------------------------------------------------------ control
+    def _try(self, idx):
+        if idx not in self.states or idx not in self.accels:
+            return
+        if self.measured and idx not in self.encs:
+            return
+        pos, vel = self.states.pop(idx)
+        acc = self.accels.pop(idx)
+        if self.measured:
+            pos = self.encs.pop(idx)
+        ref = self.ref.derivatives(idx * self.sclock.ts)
+        u = self.ctrl.compute(ref, pos, vel, acc)
+        self.last_idx = idx
+        for table in (self.states, self.accels, self.encs):
+            for key in [k for k in table if k < idx]:
+                del table[key]
+        self.stats['commands'] += 1
+        if idx * self.sclock.ts >= self.sc.settle_s:
+            self.err_sum2 += (pos - ref[0]) ** 2
+            self.err_n += 1
+        self.cache = (idx, u, ref)
+        self._publish(idx, u, ref)
+
+    def _publish(self, idx, u, ref):
+        m = self._m_cmd
+        self.sclock.to_msg(idx, m.header.stamp)
+        m.vector.x = u
+        self.pub_cmd.publish(m)
+        r = self._m_ref
+        self.sclock.to_msg(idx, r.header.stamp)
+        r.position, r.velocity = [ref[0]], [ref[1]]
+        self.pub_ref.publish(r)
+
+    def _publish_diagnostics(self):
+        values = dict(self.stats)
+        values['last_sample'] = -1 if self.last_idx is None else self.last_idx
+        values['estimated_tracking_error_rms_arcsec'] = (
+            rad_to_arcsec(math.sqrt(self.err_sum2 / self.err_n)) if self.err_n else 0.0)
+        values['reference'] = self.sc.reference
+        values['hosm_law'] = self.sc.hosm_law
+        level = DiagnosticStatus.OK
+        msg = 'tracking' if self.last_idx is not None else 'waiting for the observer'
+        if self.stats['rejected_invalid']:
+            level = DiagnosticStatus.WARN
+            msg += '; invalid estimates refused'
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [diag_status('lamost_mount/controller', level, msg, values)]
+        self.pub_diag.publish(arr)
+
+    def close(self):
+        pass
+
+
+def main(args=None):
+    return run_node(ControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

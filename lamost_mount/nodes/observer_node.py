@@ -1,0 +1,189 @@
+"""Observer node: the adaptive observer (lamost_mount.observer) on the encoder stream.
+
+Subscribes to /mount/encoder and /mount/applied_voltage (the voltage the drive
+applied over [t_k, t_k+1)); for each encoder sample k it runs
+``predict(u_k-1)`` then ``correct(y_k)`` - the offline simulator's order - and
+publishes the filtered position/velocity, the acceleration and the disturbance
+estimate stamped t_k. With delay_compensation it publishes instead the
+one-step prediction for t_k+1, stamped t_k+1.
+
+lockstep: a sample waits until the applied voltage it needs has arrived, so
+the result does not depend on message timing. realtime: it never waits; a
+missing voltage is replaced by the last known one and counted.
+
+Run: ``ros2 run lamost_mount observer --ros-args --params-file config/default.yaml``
+"""
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from ..observer import AdaptiveObserver
+from ..scenario import OBSERVER
+from .common import (DATA_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
+                     diag_status, finite, joint_sample, run_node)
+
+RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
+KEEP = 200          # applied voltages kept (samples)
+
+
+class ObserverNode(Node):
+    """Adaptive observer of acceleration and disturbance."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault('parameter_overrides', [Parameter('use_sim_time', value=True)])
+        super().__init__('observer', **kwargs)
+        self.params = ParamBinding(self, OBSERVER, runtime=RUNTIME,
+                                   on_change=self._on_params)
+        sc = self.sc = self.params.scenario
+        self.sclock = SampleClock(sc.rate_hz)
+        self.obs = AdaptiveObserver.from_scenario(sc)
+        self.realtime = sc.mode == 'realtime'
+        self.applied = {}
+        self.last_u = 0.0
+        self.pending = {}                # encoder samples waiting for a voltage
+        self.last_idx = None
+        self.cache = None
+        self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
+                          voltage_missing=0, rejected_voltage=0, gaps=0)
+        self.pub_state = self.create_publisher(JointState, TOPICS['observer_state'],
+                                               DATA_QOS)
+        self.pub_acc = self.create_publisher(AccelStamped, TOPICS['observer_acceleration'],
+                                             DATA_QOS)
+        self.pub_dist = self.create_publisher(WrenchStamped,
+                                              TOPICS['observer_disturbance'], DATA_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
+                                              DIAG_QOS)
+        self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
+                                 self._on_applied, DATA_QOS)
+        self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder, DATA_QOS)
+        self._m_state = JointState(name=[JOINT])
+        self._m_acc = AccelStamped()
+        self._m_dist = WrenchStamped()
+        for m in (self._m_state, self._m_acc, self._m_dist):
+            m.header.frame_id = JOINT
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_params(self, sc, changes):
+        o = self.obs
+        o.mu = sc.adaptation_rate
+        o.nu = sc.adaptation_regularisation
+        o.leak = sc.leakage * sc.ts
+        o.bound = sc.theta_bound
+        self.sc = sc
+
+    # ------------------------------------------------------------------ inputs
+    def _on_applied(self, msg):
+        u = msg.vector.x
+        if not finite(u):
+            self.stats['rejected_voltage'] += 1
+            return
+        idx = self.sclock.index(msg.header.stamp)
+        self.applied[idx] = u
+        if len(self.applied) > KEEP:
+            for key in sorted(self.applied)[:len(self.applied) - KEEP]:
+                del self.applied[key]
+        if self.pending:
+            self._process()
+
+    def _on_encoder(self, msg):
+        sample = joint_sample(msg)
+        if sample is None:
+            self.stats['rejected_invalid'] += 1
+            return
+        idx = self.sclock.index(msg.header.stamp)
+        if self.last_idx is not None and idx <= self.last_idx:
+            if idx == self.last_idx and self.cache is not None:
+                self.stats['duplicates'] += 1      # plant re-sent: answer again
+                self._publish(*self.cache)
+            else:
+                self.stats['rejected_stale'] += 1
+            return
+        self.pending[idx] = sample
+        self._process()
+
+    def _voltage(self, idx):
+        """Voltage applied over [t_idx, t_idx+1), or None if not known (yet)."""
+        u = self.applied.get(idx)
+        if u is None and self.realtime:
+            self.stats['voltage_missing'] += 1
+            return self.last_u
+        return u
+
+    # ------------------------------------------------------------------ estimation
+    def _process(self):
+        comp = self.sc.delay_compensation
+        while self.pending:
+            idx = min(self.pending)
+            if self.last_idx is not None:
+                needed = range(self.last_idx, idx)
+                us = [self.applied.get(j) for j in needed]
+                if any(u is None for u in us) and not self.realtime:
+                    return                          # lockstep: wait for the plant
+                if idx - self.last_idx > 1:
+                    self.stats['gaps'] += 1
+            u_now = None
+            if comp:
+                u_now = self.applied.get(idx)
+                if u_now is None and not self.realtime:
+                    return
+            pos, vel = self.pending.pop(idx)
+            if self.last_idx is not None:
+                for j in range(self.last_idx, idx):
+                    u = self._voltage(j)
+                    self.last_u = u
+                    self.obs.predict(u)
+            est = self.obs.correct(pos, vel)
+            out_idx = idx
+            if comp:
+                if u_now is None:
+                    u_now = self._voltage(idx)
+                est = self.obs.lookahead(u_now)
+                out_idx = idx + 1
+            self.last_idx = idx
+            self.stats['samples'] += 1
+            self.cache = (out_idx, est)
+            self._publish(out_idx, est)
+
+    def _publish(self, idx, est):
+        sc = self.sclock
+        m = self._m_state
+        sc.to_msg(idx, m.header.stamp)
+        m.position, m.velocity, m.effort = [est.position], [est.velocity], [est.torque]
+        self.pub_state.publish(m)
+        a = self._m_acc
+        sc.to_msg(idx, a.header.stamp)
+        a.accel.angular.z = est.acceleration
+        self.pub_acc.publish(a)
+        d = self._m_dist
+        sc.to_msg(idx, d.header.stamp)
+        d.wrench.torque.z = est.disturbance
+        self.pub_dist.publish(d)
+
+    def _publish_diagnostics(self):
+        values = dict(self.stats)
+        values['last_sample'] = -1 if self.last_idx is None else self.last_idx
+        values['theta_hat'] = ' '.join(f'{v:.6g}' for v in self.obs.theta)
+        level = DiagnosticStatus.OK
+        msg = 'estimating' if self.last_idx is not None else 'waiting for the encoder'
+        if self.stats['rejected_invalid'] or self.stats['voltage_missing']:
+            level = DiagnosticStatus.WARN
+            msg += '; invalid or missing inputs'
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [diag_status('lamost_mount/observer', level, msg, values)]
+        self.pub_diag.publish(arr)
+
+    def close(self):
+        pass
+
+
+def main(args=None):
+    return run_node(ObserverNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

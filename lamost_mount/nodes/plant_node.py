@@ -1,0 +1,293 @@
+"""Plant node: integrates the mount (lamost_mount.plant) and publishes the encoder.
+
+Owns simulated time in both modes and publishes /clock (t_k = k / rate_hz).
+
+lockstep: publish sample k (encoder, truth), wait for the command answering it
+    (``drive_voltage`` stamped t_k, or t_k+1 with delay_compensation), apply it
+    (after command_delay_steps samples), step to k+1, publish. Reproduces the
+    offline simulator. A watchdog re-sends sample k if no command comes.
+realtime: a thread ticks at t0 + k/rate_hz on the monotonic clock (absolute
+    schedule, no drift); at each tick it applies the newest valid command
+    (zero-order hold), publishes sample k and integrates to k+1. Commands that
+    are not there in time are counted as late; those that never come as missed.
+
+Every command is validated: non-finite, future-stamped or stale ones are
+refused and counted; the voltage is clamped to +-voltage_limit.
+
+Run: ``ros2 run lamost_mount plant --ros-args --params-file config/default.yaml``
+"""
+from collections import deque
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+
+from ..encoder import Encoder
+from ..plant import MountPlant
+from ..scenario import PLANT
+from ..units import arcsec_to_rad
+from ..wind import make_rng
+from .common import (CLOCK_QOS, DATA_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding,
+                     SampleClock, diag_status, finite, run_node)
+
+WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
+
+
+class PlantNode(Node):
+    """The mount servo plant with its encoder."""
+
+    def __init__(self, **kwargs):
+        super().__init__('plant', **kwargs)
+        self.params = ParamBinding(self, PLANT)
+        sc = self.sc = self.params.scenario
+        self.sclock = SampleClock(sc.rate_hz)
+        self.plant = MountPlant.from_scenario(sc)
+        self.encoder = Encoder(sc.position_noise, sc.velocity_noise,
+                               make_rng(sc.seed, 'encoder'),
+                               arcsec_to_rad(sc.encoder_resolution_arcsec))
+        self.n_steps = int(round(sc.duration_s * sc.rate_hz))
+        self.realtime = sc.mode == 'realtime'
+        self.lead = 1 if sc.delay_compensation else 0     # command stamp = sample + lead
+        self.k = 0
+        self.started = False
+        self.finished = False
+        self.pending = deque([0.0] * sc.command_delay_steps)
+        self.u_next = 0.0                    # applied over [t_k, t_k+1) when known early
+        self.stats = dict(commands=0, rejected_nonfinite=0, rejected_stale=0,
+                          rejected_future=0, late_commands=0, missed_commands=0,
+                          resent=0, late_ticks=0)
+        self._latest = None                  # realtime: (index, volts)
+        self._published = -1                 # realtime: newest sample published
+        self._received = set()
+        self._wall_start = None
+        self._wall_end = None
+        self._last_progress = (0, time.monotonic())
+
+        self.pub_enc = self.create_publisher(JointState, TOPICS['encoder'], DATA_QOS)
+        self.pub_app = self.create_publisher(Vector3Stamped, TOPICS['applied_voltage'],
+                                             DATA_QOS)
+        self.pub_truth = self.create_publisher(JointState, TOPICS['truth'], DATA_QOS)
+        self.pub_tacc = self.create_publisher(AccelStamped, TOPICS['truth_acceleration'],
+                                              DATA_QOS)
+        self.pub_tdist = self.create_publisher(WrenchStamped, TOPICS['truth_disturbance'],
+                                               DATA_QOS)
+        self.pub_clock = self.create_publisher(ClockMsg, TOPICS['clock'], CLOCK_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
+                                              DIAG_QOS)
+        self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'], self._on_command,
+                                 DATA_QOS)
+        # reusable messages (rclpy serialises on publish)
+        self._m_enc = JointState(name=[JOINT])
+        self._m_truth = JointState(name=[JOINT])
+        self._m_tacc = AccelStamped()
+        self._m_tdist = WrenchStamped()
+        self._m_app = Vector3Stamped()
+        self._m_clock = ClockMsg()
+        for m in (self._m_enc, self._m_truth, self._m_tacc, self._m_tdist, self._m_app):
+            m.header.frame_id = JOINT
+
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self._start_timer = self.create_timer(0.02, self._try_start, clock=steady)
+        if not self.realtime:
+            self.create_timer(WATCHDOG_S, self._watchdog, clock=steady)
+        self._thread = None
+        self._stop = threading.Event()
+
+    # ------------------------------------------------------------------ start-up
+    def _try_start(self):
+        if self.started:
+            return
+        # an observer listens and a controller can answer; a sample lost while
+        # the rest of the graph matches is re-sent by the watchdog
+        if (self.pub_enc.get_subscription_count() < 1
+                or self.count_publishers(TOPICS['drive_voltage']) < 1):
+            return
+        self.started = True
+        self._start_timer.cancel()
+        self._wall_start = time.monotonic()
+        self.get_logger().info(f'starting {self.sc.mode} run: {self.n_steps} samples at '
+                               f'{self.sc.rate_hz:g} Hz')
+        if self.realtime:
+            self._thread = threading.Thread(target=self._realtime_loop, daemon=True)
+            self._thread.start()
+        else:
+            self._publish_sample()
+
+    # ------------------------------------------------------------------ publishing
+    def _publish_sample(self):
+        """Publish clock, (early applied voltage), encoder and truth of sample k."""
+        k = self.k
+        sc = self.sclock
+        self._m_clock.clock = sc.to_msg(k, self._m_clock.clock)
+        self.pub_clock.publish(self._m_clock)
+        if self.sc.command_delay_steps > 0 and not self.realtime:
+            self.u_next = self.plant.clamp(self.pending.popleft())
+            self._publish_applied(k, self.u_next)
+        tr = self.plant.truth()
+        pos, vel = self.encoder.measure(tr.theta, tr.omega)
+        self._cache = (tr, pos, vel)
+        self._send_cached(k)
+
+    def _send_cached(self, k):
+        tr, pos, vel = self._cache
+        sc = self.sclock
+        m = self._m_enc
+        sc.to_msg(k, m.header.stamp)
+        m.position, m.velocity = [pos], [vel]
+        self.pub_enc.publish(m)
+        t = self._m_truth
+        sc.to_msg(k, t.header.stamp)
+        t.position, t.velocity, t.effort = [tr.theta], [tr.omega], [tr.torque]
+        self.pub_truth.publish(t)
+        a = self._m_tacc
+        sc.to_msg(k, a.header.stamp)
+        a.accel.angular.z = tr.accel
+        self.pub_tacc.publish(a)
+        d = self._m_tdist
+        sc.to_msg(k, d.header.stamp)
+        d.wrench.torque.z = tr.disturbance
+        self.pub_tdist.publish(d)
+
+    def _publish_applied(self, k, u):
+        m = self._m_app
+        self.sclock.to_msg(k, m.header.stamp)
+        m.vector.x = u
+        self.pub_app.publish(m)
+
+    # ------------------------------------------------------------------ commands
+    def _on_command(self, msg):
+        u = msg.vector.x
+        if not finite(u):
+            self.stats['rejected_nonfinite'] += 1
+            return
+        idx = self.sclock.index(msg.header.stamp) - self.lead     # sample it answers
+        self.stats['commands'] += 1
+        if self.realtime:
+            latest = self._latest
+            if idx > self._published:              # answers a sample not yet published
+                self.stats['rejected_future'] += 1
+                return
+            if latest is not None and idx <= latest[0]:
+                self.stats['rejected_stale'] += 1
+                return
+            self._received.add(idx)
+            self._latest = (idx, u)
+            return
+        if self.finished or not self.started:
+            return
+        if idx != self.k:
+            self.stats['rejected_future' if idx > self.k else 'rejected_stale'] += 1
+            return
+        if self.sc.command_delay_steps > 0:
+            self.pending.append(u)
+            u_apply = self.u_next
+        else:
+            u_apply = self.plant.clamp(u)
+            self._publish_applied(self.k, u_apply)
+        self.plant.step(u_apply, self.sclock.ts)
+        self.k += 1
+        if self.k >= self.n_steps:
+            self._finish()
+            return
+        self._publish_sample()
+
+    def _watchdog(self):
+        if not self.started or self.finished:
+            return
+        k, t = self._last_progress
+        now = time.monotonic()
+        if self.k != k:
+            self._last_progress = (self.k, now)
+        elif now - t >= WATCHDOG_S:
+            self.stats['resent'] += 1
+            if self.sc.command_delay_steps > 0:
+                self._publish_applied(self.k, self.u_next)
+            self._send_cached(self.k)
+            self._last_progress = (self.k, now)
+
+    # ------------------------------------------------------------------ realtime
+    def _realtime_loop(self):
+        ts_ns = int(round(1e9 / self.sc.rate_hz))
+        t0 = time.monotonic_ns() + 10 * ts_ns
+        while not self._stop.is_set() and self.k < self.n_steps:
+            k = self.k
+            deadline = t0 + k * ts_ns
+            remaining = deadline - time.monotonic_ns()
+            if remaining > 300_000:
+                time.sleep((remaining - 200_000) / 1e9)
+            while time.monotonic_ns() < deadline:
+                pass
+            if time.monotonic_ns() - deadline > ts_ns // 2:
+                self.stats['late_ticks'] += 1
+            latest = self._latest
+            if k > 0 and (latest is None or latest[0] < k - 1):
+                self.stats['late_commands'] += 1
+            u = self.plant.clamp(latest[1]) if latest is not None else 0.0
+            self._m_clock.clock = self.sclock.to_msg(k, self._m_clock.clock)
+            self.pub_clock.publish(self._m_clock)
+            self._publish_applied(k, u)
+            tr = self.plant.truth()
+            pos, vel = self.encoder.measure(tr.theta, tr.omega)
+            self._cache = (tr, pos, vel)
+            self._send_cached(k)
+            self._published = k
+            self.plant.step(u, self.sclock.ts)
+            self.k = k + 1
+        if self.k >= self.n_steps:
+            # a command can still be in flight for the last samples: give it 50 ms
+            time.sleep(0.05)
+            self._finish()
+
+    # ------------------------------------------------------------------ end
+    def _finish(self):
+        self.finished = True
+        self._wall_end = time.monotonic()
+        answered = set(self._received) if self.realtime else set(range(self.n_steps))
+        self.stats['missed_commands'] = sum(1 for j in range(self.n_steps - 1)
+                                            if j not in answered)
+        self.get_logger().info(f'finished {self.n_steps} samples: {self.stats}')
+        self._publish_diagnostics()
+
+    def achieved_rate(self):
+        if self._wall_start is None:
+            return 0.0
+        end = self._wall_end if self._wall_end is not None else time.monotonic()
+        return self.k / max(end - self._wall_start, 1e-9)
+
+    def _publish_diagnostics(self):
+        values = dict(mode=self.sc.mode, sample=self.k, sim_time_s=self.k * self.sclock.ts,
+                      started=self.started, finished=self.finished,
+                      achieved_rate_hz=self.achieved_rate(), rate_hz=self.sc.rate_hz,
+                      voltage_clamped=self.plant.clamped,
+                      wall_time_s=((self._wall_end or time.monotonic()) - self._wall_start)
+                      if self._wall_start else 0.0)
+        values.update(self.stats)
+        level = DiagnosticStatus.OK
+        msg = 'finished' if self.finished else ('running' if self.started else
+                                                 'waiting for observer and controller')
+        if self.stats['rejected_nonfinite'] or self.stats['rejected_future']:
+            level = DiagnosticStatus.WARN
+            msg += '; invalid commands refused'
+        arr = DiagnosticArray()
+        arr.header.stamp = self.sclock.to_msg(self.k, arr.header.stamp)
+        arr.status = [diag_status('lamost_mount/plant', level, msg, values)]
+        self.pub_diag.publish(arr)
+
+    def close(self):
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+
+
+def main(args=None):
+    return run_node(PlantNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
