@@ -27,7 +27,8 @@ setup(
         # ROS 2 Jazzy from PyPI wheels, for machines without a ROS 2 install.
         # On a ROS 2 install these come from the distribution instead.
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
-        'test': ['pytest'],
+        'test': ['pytest', 'colcon-core', 'colcon-ros', 'colcon-bash',
+                 'colcon-package-information'],
     },
     zip_safe=True,
     maintainer='lamost_mount developers',
@@ -37,7 +38,13 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            # the nodes, as `ros2 run lamost_mount <name>` finds them ...
+            *[f'{n} = lamost_mount.nodes.{n}_node:main' for n in NODES],
+            # ... and with unambiguous names on PATH
+            *[f'lamost-mount-{n} = lamost_mount.nodes.{n}_node:main' for n in NODES],
             'lamost-mount-sim = lamost_mount.sim:main',
+            'lamost-mount-launch = lamost_mount.launch:main',
+            'lamost-mount-topics = lamost_mount.topics:main',
         ],
     },
 )

@@ -47,14 +47,14 @@ def node_command(name, params_file, extra=()):
 class Graph:
     """The three node processes of a run and their shutdown."""
 
-    def __init__(self, params_file, env, log_dir):
+    def __init__(self, params_file, env, log_dir, names=NODES, extra=()):
         self.procs = {}
         self.logs = {}
-        for name in NODES:
+        for name in names:
             log = open(os.path.join(log_dir, f'{name}.log'), 'wb')
             self.logs[name] = log
             self.procs[name] = subprocess.Popen(
-                node_command(name, params_file), env=env, stdout=log,
+                node_command(name, params_file, extra), env=env, stdout=log,
                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 start_new_session=True, preexec_fn=_pdeathsig)
 
@@ -132,12 +132,20 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None):
         timeout_s = 60.0 + (sc.duration_s * 20.0 if sc.mode == 'lockstep'
                             else sc.duration_s * 1.5)
 
+    from rclpy.signals import SignalHandlerOptions
     context = rclpy.Context()
-    rclpy.init(context=context)
+    # the launcher handles SIGINT/SIGTERM itself (stop the nodes, then report)
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     recorder = RecorderNode(sc.rate_hz, context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(recorder)
-    spin = threading.Thread(target=executor.spin, daemon=True)
+    def _spin():
+        try:
+            executor.spin()
+        except Exception:  # noqa: BLE001 - ends with the context at shutdown
+            if context.ok():
+                raise
+    spin = threading.Thread(target=_spin, daemon=True)
     spin.start()
     graph = Graph(params_file, env, log_dir)
     wall0 = time.monotonic()
@@ -147,11 +155,15 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None):
         wait_for_graph(recorder, graph)
         t_discovered = time.monotonic() - wall0
         last_print = 0.0
+        finished_at = None
         while True:
             time.sleep(0.05)
             status = recorder.plant_status()
-            done = status.get('finished') == 'True' and recorder.truth_samples() >= n_steps
-            if done:
+            if finished_at is None and status.get('finished') == 'True':
+                finished_at = time.monotonic()
+            # done: the plant finished and every sample arrived (or 3 s passed)
+            if finished_at is not None and (recorder.truth_samples() >= n_steps
+                                            or time.monotonic() - finished_at > 3.0):
                 break
             dead = graph.dead()
             if dead:
@@ -185,9 +197,10 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None):
         m, _, _ = recorder.score(sc.settle_s, n_steps)
     except (RuntimeError, ValueError) as exc:
         m = {'error': str(exc)}
+    rclpy.try_shutdown(context=context)      # wakes the spinning thread
+    spin.join(timeout=5.0)
     executor.shutdown()
     recorder.destroy_node()
-    rclpy.try_shutdown(context=context)
 
     def num(key, default=0.0):
         try:

@@ -137,6 +137,8 @@ PARAMS = (
        'over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay'),
     # --- plant ------------------------------------------------------------
     _p('substeps', PLANT, 10, 'RK4 integration sub-steps per sample', '', lo=1, hi=1000),
+    _p('clock_every', PLANT, 1, '/clock is published every clock_every samples', 'samples',
+       lo=1, hi=100000),
     _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',
        lo=-1.3e6, hi=1.3e6),
     _p('encoder_resolution_arcsec', PLANT, 0.0, 'encoder quantisation step (0: none)',

@@ -42,6 +42,22 @@ TOPICS = {
     'diagnostics': '/diagnostics',
 }
 
+#: documented message type of every topic (README table; checked by the tests)
+TOPIC_TYPES = {
+    'encoder': 'sensor_msgs/msg/JointState',
+    'applied_voltage': 'geometry_msgs/msg/Vector3Stamped',
+    'drive_voltage': 'geometry_msgs/msg/Vector3Stamped',
+    'observer_state': 'sensor_msgs/msg/JointState',
+    'observer_acceleration': 'geometry_msgs/msg/AccelStamped',
+    'observer_disturbance': 'geometry_msgs/msg/WrenchStamped',
+    'reference': 'sensor_msgs/msg/JointState',
+    'truth': 'sensor_msgs/msg/JointState',
+    'truth_acceleration': 'geometry_msgs/msg/AccelStamped',
+    'truth_disturbance': 'geometry_msgs/msg/WrenchStamped',
+    'clock': 'rosgraph_msgs/msg/Clock',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+
 #: every data topic: reliable, volatile, deep enough that a recorder lagging
 #: by a second at 1 kHz loses nothing (the lockstep chain itself needs depth 1).
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
@@ -102,10 +118,20 @@ class ParamBinding:
         self.node = node
         self.runtime = set(runtime)
         self.on_change = on_change
+        from rclpy.exceptions import (InvalidParameterTypeException,
+                                      InvalidParameterValueException)
         values = {}
         for p in params_of(section):
-            node.declare_parameter(p.name, p.default,
-                                   descriptor(p, read_only=p.name not in self.runtime))
+            try:
+                node.declare_parameter(p.name, p.default,
+                                       descriptor(p, read_only=p.name not in self.runtime))
+            except InvalidParameterValueException as exc:
+                raise ConfigError(f"parameter '{p.name}' must be {p.range_text()} "
+                                  f'({exc})') from None
+            except InvalidParameterTypeException as exc:
+                hint = ' (write floats with a decimal point)' if p.kind is float else ''
+                raise ConfigError(f"parameter '{p.name}' must be {p.range_text()}{hint} "
+                                  f'({exc})') from None
             values[p.name] = node.get_parameter(p.name).value
         self.scenario = Scenario(values)     # raises ConfigError at start-up
         node.add_on_set_parameters_callback(self._on_set)
@@ -167,9 +193,16 @@ def run_node(factory, args=None):
         node = factory()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        try:
+            executor.spin()
+        except Exception:  # noqa: BLE001
+            # a signal shut the context down while the executor was taking a
+            # message: that is a normal shutdown, anything else is a failure
+            if rclpy.ok():
+                raise
     except ConfigError as exc:
-        print(f'[{factory.__name__}] refused configuration: {exc}', file=sys.stderr)
+        print(f'[{factory.__name__}] refused configuration: {exc}', file=sys.stderr,
+              flush=True)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -124,8 +124,9 @@ class PlantNode(Node):
         """Publish clock, (early applied voltage), encoder and truth of sample k."""
         k = self.k
         sc = self.sclock
-        self._m_clock.clock = sc.to_msg(k, self._m_clock.clock)
-        self.pub_clock.publish(self._m_clock)
+        if k % self.sc.clock_every == 0:
+            self._m_clock.clock = sc.to_msg(k, self._m_clock.clock)
+            self.pub_clock.publish(self._m_clock)
         if self.sc.command_delay_steps > 0 and not self.realtime:
             self.u_next = self.plant.clamp(self.pending.popleft())
             self._publish_applied(k, self.u_next)
@@ -213,6 +214,13 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ realtime
     def _realtime_loop(self):
+        try:
+            self._realtime_ticks()
+        except Exception:  # noqa: BLE001
+            if self.context.ok():
+                raise           # a real failure; at shutdown publishing just stops
+
+    def _realtime_ticks(self):
         ts_ns = int(round(1e9 / self.sc.rate_hz))
         t0 = time.monotonic_ns() + 10 * ts_ns
         while not self._stop.is_set() and self.k < self.n_steps:
@@ -229,8 +237,9 @@ class PlantNode(Node):
             if k > 0 and (latest is None or latest[0] < k - 1):
                 self.stats['late_commands'] += 1
             u = self.plant.clamp(latest[1]) if latest is not None else 0.0
-            self._m_clock.clock = self.sclock.to_msg(k, self._m_clock.clock)
-            self.pub_clock.publish(self._m_clock)
+            if k % self.sc.clock_every == 0:
+                self._m_clock.clock = self.sclock.to_msg(k, self._m_clock.clock)
+                self.pub_clock.publish(self._m_clock)
             self._publish_applied(k, u)
             tr = self.plant.truth()
             pos, vel = self.encoder.measure(tr.theta, tr.omega)

@@ -1,0 +1,210 @@
+"""Integration tests: the real nodes as processes over DDS (one domain per test)."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import node_processes, ros_env
+from lamost_mount.launch import Graph, run_graph
+from lamost_mount.nodes.common import TOPIC_TYPES, TOPICS
+from lamost_mount.scenario import Scenario, to_param_file
+from lamost_mount.sim import simulate
+from lamost_mount.topics import list_topics, measure_rates
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def start_graph(tmp_path, domain, sc, names=('plant', 'observer', 'controller')):
+    params = tmp_path / 'params.yaml'
+    params.write_text(to_param_file(sc))
+    return Graph(str(params), ros_env(domain), str(tmp_path), names=names)
+
+
+def assert_no_node_left(domain, timeout=5.0):
+    end = time.monotonic() + timeout
+    while node_processes(domain) and time.monotonic() < end:
+        time.sleep(0.1)
+    assert node_processes(domain) == []
+
+
+def test_topics_exist_with_types_and_realtime_rate(tmp_path, domain, probe):
+    sc = Scenario(mode='realtime', delay_compensation=True, duration_s=30.0, settle_s=1.0)
+    graph = start_graph(tmp_path, domain, sc)
+    try:
+        names = set(TOPICS.values())
+        probe.wait_for(lambda: names <= {t for t, *_ in list_topics(probe.node, True)},
+                       20.0, 'every documented topic')
+        listed = {t: types for t, types, _, _ in list_topics(probe.node, True)}
+        for key, name in TOPICS.items():
+            assert listed[name] == [TOPIC_TYPES[key]], name
+        # the plant starts when the graph is matched; measure like `ros2 topic hz`
+        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['encoder']) == 1, 10.0,
+                       'encoder publisher')
+        probe.spin_for(1.0)
+        rates = measure_rates(probe.node, probe.executor,
+                              [(TOPICS['encoder'], TOPIC_TYPES['encoder'])], 3.0)
+        r = rates[TOPICS['encoder']]
+        assert r is not None and r['window'] > 2000
+        assert abs(r['rate_hz'] - sc.rate_hz) <= 0.02 * sc.rate_hz, r
+    finally:
+        codes = graph.stop()
+    assert codes == {'plant': 0, 'observer': 0, 'controller': 0}
+    assert_no_node_left(domain)
+
+
+@pytest.mark.parametrize('reference,duration', [('sine', 8.0), ('slope', 6.0)])
+def test_lockstep_reproduces_offline_simulator(domain, reference, duration):
+    sc = Scenario(reference=reference, duration_s=duration, settle_s=3.0)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    off, _ = simulate(sc)
+    assert 'failure' not in m, m
+    assert m['samples_missing'] == 0 and m['samples_recorded'] == off['samples_scored'] + 3000
+    assert m['position_error_rms_arcsec'] <= 0.005
+    rel = abs(m['position_error_rms_arcsec'] / off['position_error_rms_arcsec'] - 1)
+    assert rel <= 0.05
+    # lockstep is deterministic: the same numbers as the offline loop, bit for bit
+    for key in ('position_error_rms_arcsec', 'position_error_max_arcsec',
+                'disturbance_estimate_nrmse', 'acceleration_estimate_nrmse', 'voltage_rms'):
+        assert m[key] == off[key], key
+    assert m['exit_codes'] == {'plant': 0, 'observer': 0, 'controller': 0}
+    assert_no_node_left(domain)
+
+
+def test_yaml_parameters_reach_nodes_and_runtime_changes(tmp_path, domain, probe):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    sc = Scenario(substeps=12, adaptation_rate=0.2, hosm_gain=20.0, rate_hz=500.0,
+                  reference='slope', duration_s=60.0, settle_s=1.0)
+    graph = start_graph(tmp_path, domain, sc)
+    try:
+        expect = {'plant': {'substeps': 12, 'rate_hz': 500.0},
+                  'observer': {'adaptation_rate': 0.2, 'rate_hz': 500.0},
+                  'controller': {'hosm_gain': 20.0, 'reference': 'slope'}}
+        clients = {n: AsyncParameterClient(probe.node, n) for n in expect}
+        for name, values in expect.items():
+            assert clients[name].wait_for_services(timeout_sec=20.0), name
+            got = probe.wait_future(clients[name].get_parameters(list(values)))
+            assert [v.double_value or v.integer_value or v.string_value
+                    for v in got.values] == list(values.values()), name
+        ctl = clients['controller']
+        res = probe.wait_future(ctl.set_parameters([Parameter('hosm_gain', value=60.0)]))
+        assert not res.results[0].successful
+        assert "'hosm_gain'" in res.results[0].reason
+        res = probe.wait_future(ctl.set_parameters([Parameter('hosm_gain', value=12.0)]))
+        assert res.results[0].successful
+        got = probe.wait_future(ctl.get_parameters(['hosm_gain']))
+        assert got.values[0].double_value == 12.0
+        res = probe.wait_future(clients['plant'].set_parameters(
+            [Parameter('R', value=3.0)]))
+        assert not res.results[0].successful and 'R' in res.results[0].reason
+    finally:
+        graph.stop()
+    assert_no_node_left(domain)
+
+
+def test_invalid_start_up_parameter_is_refused(domain):
+    env = ros_env(domain)
+    for node, arg, key in (('plant', 'R:=-1.0', "'R'"),
+                           ('controller', 'hosm_gain:=100.0', "'hosm_gain'"),
+                           ('observer', 'regressor:=cubic', "'regressor'")):
+        p = subprocess.run([sys.executable, '-m', f'lamost_mount.nodes.{node}_node',
+                            '--ros-args', '-p', arg], env=env, capture_output=True,
+                           text=True, timeout=30)
+        assert p.returncode == 2, (node, p.stderr)
+        assert key in p.stderr and 'must be' in p.stderr
+
+
+def test_launcher_exits_zero_and_leaves_nothing(tmp_path, domain):
+    out = tmp_path / 'm.json'
+    p = subprocess.run([sys.executable, '-m', 'lamost_mount.launch', '--duration', '2',
+                        '--settle', '1', '--domain-id', str(domain), '--json', str(out),
+                        '--quiet'], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    m = json.loads(out.read_text())
+    for key in ('position_error_rms_arcsec', 'mode', 'rate_hz', 'sim_time_s',
+                'wall_time_s', 'late_commands', 'missed_commands', 'achieved_rate_hz'):
+        assert key in m
+    assert m['sim_time_s'] == 2.0 and m['domain_id'] == domain
+    assert 'position error RMS' in p.stdout
+    assert_no_node_left(domain)
+
+
+@pytest.mark.parametrize('how', ['kill_observer', 'sigint', 'sigterm'])
+def test_launcher_shutdown_leaves_no_process(tmp_path, domain, probe, how):
+    p = subprocess.Popen([sys.executable, '-m', 'lamost_mount.launch', '--duration', '600',
+                          '--domain-id', str(domain), '--quiet'], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        probe.wait_for(lambda: {'plant', 'observer', 'controller'}
+                       <= set(probe.node.get_node_names()), 30.0, 'the three nodes')
+        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['drive_voltage']) == 1,
+                       10.0, 'the controller')
+        probe.spin_for(1.0)
+        if how == 'kill_observer':
+            victims = [pid for pid in node_processes(domain)
+                       if b'observer_node' in open(f'/proc/{pid}/cmdline', 'rb').read()]
+            assert len(victims) == 1
+            os.kill(victims[0], signal.SIGKILL)
+        else:
+            p.send_signal(signal.SIGINT if how == 'sigint' else signal.SIGTERM)
+        out, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    if how == 'kill_observer':
+        assert p.returncode == 1
+        assert 'observer' in err and 'exited' in err
+    else:
+        assert p.returncode == 130, err
+    assert_no_node_left(domain)
+
+
+@pytest.mark.skipif(shutil.which('colcon') is None, reason='colcon is not installed')
+def test_colcon_build_resolves_like_ros2_run(tmp_path, domain, probe):
+    """`ros2 run lamost_mount plant` = get_package_prefix(...)/lib/lamost_mount/plant."""
+    build = subprocess.run(['colcon', 'build', '--base-paths', REPO, '--build-base',
+                            str(tmp_path / 'build'), '--install-base',
+                            str(tmp_path / 'install')], cwd=tmp_path, capture_output=True,
+                           text=True, timeout=300)
+    assert build.returncode == 0, build.stdout + build.stderr
+    setup = tmp_path / 'install' / 'setup.bash'
+    script = ('source "$1" && python3 -c "from ament_index_python.packages import '
+              'get_package_prefix, get_package_share_directory as s; '
+              "print(get_package_prefix('lamost_mount')); print(s('lamost_mount'))\"")
+    q = subprocess.run(['bash', '-c', script, 'x', str(setup)], capture_output=True,
+                       text=True, env=ros_env(domain), timeout=60)
+    assert q.returncode == 0, q.stderr
+    prefix, share = q.stdout.split()
+    assert prefix == str(tmp_path / 'install' / 'lamost_mount')
+    assert os.path.isfile(os.path.join(share, 'package.xml'))
+    assert os.path.isfile(os.path.join(share, 'config', 'default.yaml'))
+    for exe in ('plant', 'observer', 'controller'):
+        path = os.path.join(prefix, 'lib', 'lamost_mount', exe)
+        assert os.access(path, os.X_OK), path
+    # start the resolved executable as `ros2 run` would, and see the node come up
+    plant = os.path.join(prefix, 'lib', 'lamost_mount', 'plant')
+    cfg = os.path.join(share, 'config', 'default.yaml')
+    proc = subprocess.Popen(['bash', '-c', 'source "$1" && exec "$2" --ros-args '
+                             '--params-file "$3"', 'x', str(setup), plant, cfg],
+                            env=ros_env(domain), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    try:
+        probe.wait_for(lambda: 'plant' in probe.node.get_node_names(), 30.0, 'plant node')
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=20)
+    assert proc.returncode == 0
+
+
+def test_recorded_traces_are_complete(domain):
+    """Every sample reaches the recorder: the score is over the whole run."""
+    sc = Scenario(duration_s=2.0, settle_s=0.5, rate_hz=500.0)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    assert m['samples_recorded'] == 1000 and m['samples_missing'] == 0
+    assert np.isfinite(m['position_error_rms_arcsec'])
