@@ -272,18 +272,27 @@ def main(argv=None):
         stop['n'] += 1
         raise KeyboardInterrupt
     signal.signal(signal.SIGTERM, on_term)
-    m = run_graph(sc, domain_id=args.domain_id, progress=not args.quiet)
-    print(format_graph_summary(m))
+    refs = ['sine', 'slope'] if args.reference == 'both' else [sc.reference]
+    results = []
+    for ref in refs:
+        m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
+                      progress=not args.quiet)
+        print(format_graph_summary(m), flush=True)
+        results.append(m)
+        if 'failure' in m or m.get('interrupted'):
+            break
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
-            json.dump(m, fh, indent=2, sort_keys=True, default=str)
+            json.dump(results[0] if len(results) == 1 else results, fh, indent=2,
+                      sort_keys=True, default=str)
             fh.write('\n')
-    if 'failure' in m:
-        print(f"lamost-mount-launch: {m['failure']} (logs in {m.get('logs')})",
-              file=sys.stderr)
-        return 1
-    if m.get('interrupted'):
-        return 130
+    for m in results:
+        if 'failure' in m:
+            print(f"lamost-mount-launch: {m['failure']} (logs in {m.get('logs')})",
+                  file=sys.stderr)
+            return 1
+        if m.get('interrupted'):
+            return 130
     return 0
 
 

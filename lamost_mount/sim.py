@@ -131,7 +131,8 @@ def format_summary(m):
 def build_parser(prog='lamost-mount-sim'):
     ap = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
     ap.add_argument('--config', help='ROS 2 parameter file (default: config/default.yaml)')
-    ap.add_argument('--reference', choices=('sine', 'slope', 'tracking'))
+    ap.add_argument('--reference', choices=('sine', 'slope', 'tracking', 'both'),
+                    help="'both': the paper's two references, one after the other")
     ap.add_argument('--duration', type=float, help='simulated seconds')
     ap.add_argument('--settle', type=float, help='score from this time on [s]')
     ap.add_argument('--rate', type=float, help='sample rate [Hz]')
@@ -152,7 +153,8 @@ def scenario_from_args(args):
             raise ConfigError(f'--set expects KEY=VALUE, got {item!r}')
         key, val = item.split('=', 1)
         over[key.strip()] = yaml.safe_load(val)
-    for key, val in (('reference', args.reference), ('duration_s', args.duration),
+    for key, val in (('reference', args.reference if args.reference != 'both' else None),
+                     ('duration_s', args.duration),
                      ('rate_hz', args.rate), ('seed', args.seed),
                      ('settle_s', args.settle)):
         if val is not None:
@@ -173,13 +175,18 @@ def main(argv=None):
             print(f'\r  {100 * k // n:3d}% ({k * sc.ts:.1f} s simulated)', end='',
                   file=sys.stderr, flush=True)
 
-    m, _ = simulate(sc, progress=progress)
-    if not args.quiet:
-        print(file=sys.stderr)
-    print(format_summary(m))
+    refs = ['sine', 'slope'] if args.reference == 'both' else [sc.reference]
+    results = []
+    for ref in refs:
+        m, _ = simulate(sc.replace(reference=ref), progress=progress)
+        if not args.quiet:
+            print(file=sys.stderr)
+        print(format_summary(m))
+        results.append(m)
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
-            json.dump(m, fh, indent=2, sort_keys=True)
+            json.dump(results[0] if len(results) == 1 else results, fh, indent=2,
+                      sort_keys=True)
             fh.write('\n')
     return 0
 

@@ -58,11 +58,19 @@ TOPIC_TYPES = {
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 
-#: every data topic: reliable, volatile, deep enough that a recorder lagging
-#: by a second at 1 kHz loses nothing (the lockstep chain itself needs depth 1).
+#: data publishers: reliable, keep the last 1000 samples (1 s at 1 kHz) for
+#: late-joining transient-local readers (the recorder), so a recorder that
+#: matches after the plant started still gets the first samples.
+PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: the nodes' own subscriptions: reliable, volatile (no replay of old samples
+#: to a restarted node), deep enough not to drop under load.
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+#: the recorder: reliable, transient local (gets the publishers' history).
+RECORD_QOS = PUB_QOS
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT)
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,

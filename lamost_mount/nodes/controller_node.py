@@ -24,7 +24,7 @@ from ..hosm import HOSMController
 from ..reference import make_reference
 from ..scenario import CONTROLLER
 from ..units import rad_to_arcsec
-from .common import (DATA_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
+from .common import (DATA_QOS, DIAG_QOS, PUB_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
                      diag_status, finite, joint_sample, run_node)
 
 RUNTIME = ('hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
@@ -58,8 +58,8 @@ class ControllerNode(Node):
         self.err_n = 0
         self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0)
         self.pub_cmd = self.create_publisher(Vector3Stamped, TOPICS['drive_voltage'],
-                                             DATA_QOS)
-        self.pub_ref = self.create_publisher(JointState, TOPICS['reference'], DATA_QOS)
+                                             PUB_QOS)
+        self.pub_ref = self.create_publisher(JointState, TOPICS['reference'], PUB_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
         self.create_subscription(JointState, TOPICS['observer_state'], self._on_state,

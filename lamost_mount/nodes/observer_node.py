@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 
 from ..observer import AdaptiveObserver
 from ..scenario import OBSERVER
-from .common import (DATA_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
+from .common import (DATA_QOS, DIAG_QOS, PUB_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
                      diag_status, finite, joint_sample, run_node)
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
@@ -49,11 +49,11 @@ class ObserverNode(Node):
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
                           voltage_missing=0, rejected_voltage=0, gaps=0)
         self.pub_state = self.create_publisher(JointState, TOPICS['observer_state'],
-                                               DATA_QOS)
+                                               PUB_QOS)
         self.pub_acc = self.create_publisher(AccelStamped, TOPICS['observer_acceleration'],
-                                             DATA_QOS)
+                                             PUB_QOS)
         self.pub_dist = self.create_publisher(WrenchStamped,
-                                              TOPICS['observer_disturbance'], DATA_QOS)
+                                              TOPICS['observer_disturbance'], PUB_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
         self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],

@@ -32,7 +32,7 @@ from ..plant import MountPlant
 from ..scenario import PLANT
 from ..units import arcsec_to_rad
 from ..wind import make_rng
-from .common import (CLOCK_QOS, DATA_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding,
+from .common import (CLOCK_QOS, DATA_QOS, PUB_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding,
                      SampleClock, diag_status, finite, run_node)
 
 WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
@@ -68,14 +68,14 @@ class PlantNode(Node):
         self._wall_end = None
         self._last_progress = (0, time.monotonic())
 
-        self.pub_enc = self.create_publisher(JointState, TOPICS['encoder'], DATA_QOS)
+        self.pub_enc = self.create_publisher(JointState, TOPICS['encoder'], PUB_QOS)
         self.pub_app = self.create_publisher(Vector3Stamped, TOPICS['applied_voltage'],
-                                             DATA_QOS)
-        self.pub_truth = self.create_publisher(JointState, TOPICS['truth'], DATA_QOS)
+                                             PUB_QOS)
+        self.pub_truth = self.create_publisher(JointState, TOPICS['truth'], PUB_QOS)
         self.pub_tacc = self.create_publisher(AccelStamped, TOPICS['truth_acceleration'],
-                                              DATA_QOS)
+                                              PUB_QOS)
         self.pub_tdist = self.create_publisher(WrenchStamped, TOPICS['truth_disturbance'],
-                                               DATA_QOS)
+                                               PUB_QOS)
         self.pub_clock = self.create_publisher(ClockMsg, TOPICS['clock'], CLOCK_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)

@@ -15,7 +15,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from ..metrics import compute_metrics
-from .common import DATA_QOS, DIAG_QOS, TOPICS, SampleClock
+from .common import DIAG_QOS, RECORD_QOS, TOPICS, SampleClock
 
 RECORDED = {
     'truth': JointState,
@@ -51,7 +51,7 @@ class RecorderNode(Node):
         self.last_truth = -1
         self.diagnostics = {}
         for key, mtype in RECORDED.items():
-            self.create_subscription(mtype, TOPICS[key], self._make_cb(key), DATA_QOS,
+            self.create_subscription(mtype, TOPICS[key], self._make_cb(key), RECORD_QOS,
                                      raw=True)
         self.create_subscription(DiagnosticArray, TOPICS['diagnostics'], self._on_diag,
                                  DIAG_QOS)

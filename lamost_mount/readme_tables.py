@@ -1,0 +1,66 @@
+"""The README's parameter and topic tables, generated from the schema.
+
+``python -m lamost_mount.readme_tables README.md`` rewrites the blocks between
+``<!-- params:begin -->`` / ``<!-- params:end -->`` and ``<!-- topics:begin -->`` /
+``<!-- topics:end -->``; test/test_readme.py fails when the README is stale.
+"""
+import re
+import sys
+
+from .scenario import PARAMS
+
+TOPIC_ROWS = (
+    # key, publisher -> subscribers, content and units
+    ('encoder', 'plant → observer (controller if position_source=measured)',
+     "name ['azimuth'], position θ_m [rad], velocity θ'_m [rad/s]; noisy encoder"),
+    ('applied_voltage', 'plant → observer, recorder',
+     'vector.x: voltage [V] the drive applied over [t_k, t_k+1) (after clamping)'),
+    ('drive_voltage', 'controller → plant',
+     'vector.x: commanded voltage [V]; stamp = the sample time it acts from'),
+    ('observer_state', 'observer → controller',
+     "position θ̂ [rad], velocity θ̂' [rad/s], effort T̂ motor torque [N·m]"),
+    ('observer_acceleration', 'observer → controller, recorder',
+     "accel.angular.z: θ̂'' [rad/s²]"),
+    ('observer_disturbance', 'observer → recorder',
+     'wrench.torque.z: d̂, total disturbance at the motor shaft [N·m]'),
+    ('reference', 'controller → recorder', "position k(t) [rad], velocity k'(t) [rad/s]"),
+    ('truth', 'plant → recorder', "true θ [rad], θ' [rad/s], effort T motor torque [N·m]"),
+    ('truth_acceleration', 'plant → recorder', "accel.angular.z: true θ'' [rad/s²]"),
+    ('truth_disturbance', 'plant → recorder',
+     'wrench.torque.z: true d = (friction + wind)/N + cogging [N·m, motor shaft]'),
+    ('clock', 'plant → all (use_sim_time)', 'simulated time t_k = k / rate_hz'),
+    ('diagnostics', 'every node', 'rates, counts of refused/late/missed inputs, errors'),
+)
+
+
+def params_table():
+    rows = ['| parameter | node | default | unit | allowed | meaning |',
+            '|---|---|---|---|---|---|']
+    for p in PARAMS:
+        default = repr(p.default) if not isinstance(p.default, bool) else str(p.default).lower()
+        rows.append(f'| `{p.name}` | {p.section} | {default} | {p.unit} | '
+                    f'{p.range_text()} | {p.description.replace("|", "/")} |')
+    return '\n'.join(rows)
+
+
+def topics_table():
+    from .nodes.common import TOPIC_TYPES, TOPICS
+    rows = ['| topic | type | from → to | content (SI units) |', '|---|---|---|---|']
+    for key, flow, content in TOPIC_ROWS:
+        rows.append(f'| `{TOPICS[key]}` | `{TOPIC_TYPES[key]}` | {flow} | {content} |')
+    return '\n'.join(rows)
+
+
+def render(text):
+    for tag, table in (('params', params_table()), ('topics', topics_table())):
+        text = re.sub(rf'(<!-- {tag}:begin -->\n).*?(\n<!-- {tag}:end -->)',
+                      lambda m: m.group(1) + table + m.group(2), text, flags=re.S)
+    return text
+
+
+if __name__ == '__main__':
+    path = sys.argv[1]
+    with open(path, encoding='utf-8') as fh:
+        old = fh.read()
+    with open(path, 'w', encoding='utf-8') as fh:
+        fh.write(render(old))
