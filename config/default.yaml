@@ -33,10 +33,18 @@
     velocity_noise_model: 'differencing'
     # velocity white noise, 1 sigma, used when velocity_noise_model is 'white' [arcsec/s]; a finite number in [0.0, 1000000.0]
     velocity_noise_arcsec_s: 1.4142135623730951
+    # ROS graph timing: 'lockstep' (the plant steps when the command for the sample arrived; reproducible) or 'realtime' (the plant runs on the wall clock); one of 'lockstep', 'realtime'
+    mode: 'lockstep'
+    # offline simulator and lockstep plant: a command answering sample k is applied over [t_k+D, t_k+D+1) (realtime has at least 1 by transport) [samples]; an integer in [0, 100]
+    command_delay_steps: 0
+    # observer publishes its one-step prediction (with the voltage already applied over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay; true or false
+    delay_compensation: false
 plant:
   ros__parameters:
     # RK4 integration sub-steps per sample; an integer in [1, 1000]
     substeps: 10
+    # /clock is published every clock_every samples [samples]; an integer in [1, 100000]
+    clock_every: 1
     # load position at t = 0 [arcsec]; a finite number in [-1300000.0, 1300000.0]
     initial_position_arcsec: 0.0
     # encoder quantisation step (0: none) [arcsec]; a finite number in [0.0, 3600.0]
@@ -105,8 +113,8 @@ controller:
     tracking_rate_arcsec_s: 15.041
     # tracking ramp offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
     tracking_offset_arcsec: 0.0
-    # 'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 (default: Eq. 12 sampled at 1 kHz overshoots wind steps, see README); one of 'levant', 'quasi_continuous'
-    hosm_law: 'quasi_continuous'
+    # 'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 (continuous away from the origin: about half the error when sampled); one of 'levant', 'quasi_continuous'
+    hosm_law: 'levant'
     # a in Eq. 12: voltage magnitude, <= voltage_limit [V]; a finite number in (0.0, 10000.0]
     hosm_gain: 24.0
     # inner coefficient (1 in Eq. 12); a finite number in (0.0, 1000000.0]

@@ -11,23 +11,23 @@ from .scenario import PARAMS
 
 TOPIC_ROWS = (
     # key, publisher -> subscribers, content and units
-    ('encoder', 'plant → observer (controller if position_source=measured)',
+    ('encoder', 'plant → observer (and controller if position_source=measured)',
      "name ['azimuth'], position θ_m [rad], velocity θ'_m [rad/s]; noisy encoder"),
     ('applied_voltage', 'plant → observer, recorder',
      'vector.x: voltage [V] the drive applied over [t_k, t_k+1) (after clamping)'),
     ('drive_voltage', 'controller → plant',
      'vector.x: commanded voltage [V]; stamp = the sample time it acts from'),
-    ('observer_state', 'observer → controller',
-     "position θ̂ [rad], velocity θ̂' [rad/s], effort T̂ motor torque [N·m]"),
-    ('observer_acceleration', 'observer → controller, recorder',
-     "accel.angular.z: θ̂'' [rad/s²]"),
-    ('observer_disturbance', 'observer → recorder',
+    ('observer_state', 'observer → controller, recorder',
+     "one point for 'azimuth': positions θ̂ [rad], velocities θ̂' [rad/s], accelerations "
+     "θ̂'' [rad/s²], effort d̂ disturbance at the motor shaft [N·m]"),
+    ('observer_acceleration', 'observer → (tools)', "accel.angular.z: θ̂'' [rad/s²]"),
+    ('observer_disturbance', 'observer → (tools)',
      'wrench.torque.z: d̂, total disturbance at the motor shaft [N·m]'),
-    ('reference', 'controller → recorder', "position k(t) [rad], velocity k'(t) [rad/s]"),
-    ('truth', 'plant → recorder', "true θ [rad], θ' [rad/s], effort T motor torque [N·m]"),
-    ('truth_acceleration', 'plant → recorder', "accel.angular.z: true θ'' [rad/s²]"),
-    ('truth_disturbance', 'plant → recorder',
-     'wrench.torque.z: true d = (friction + wind)/N + cogging [N·m, motor shaft]'),
+    ('reference', 'controller → recorder',
+     "positions k(t) [rad], velocities k'(t) [rad/s], accelerations k''(t) [rad/s²]"),
+    ('truth', 'plant → recorder (evaluation only)',
+     "true θ [rad], θ' [rad/s], θ'' [rad/s²], effort d = (friction + wind)/N + cogging "
+     "[N·m, motor shaft]"),
     ('clock', 'plant → all (use_sim_time)', 'simulated time t_k = k / rate_hz'),
     ('diagnostics', 'every node', 'rates, counts of refused/late/missed inputs, errors'),
 )

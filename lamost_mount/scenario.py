@@ -212,9 +212,9 @@ PARAMS = (
        'arcsec/s', lo=-1.0e6, hi=1.0e6),
     _p('tracking_offset_arcsec', CONTROLLER, 0.0, 'tracking ramp offset', 'arcsec',
        lo=-1.3e6, hi=1.3e6),
-    _p('hosm_law', CONTROLLER, 'quasi_continuous',
+    _p('hosm_law', CONTROLLER, 'levant',
        "'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 "
-       "(default: Eq. 12 sampled at 1 kHz overshoots wind steps, see README)",
+       "(continuous away from the origin: about half the error when sampled)",
        choices=('levant', 'quasi_continuous')),
     _p('hosm_gain', CONTROLLER, 24.0, 'a in Eq. 12: voltage magnitude, <= voltage_limit',
        'V', hi=1.0e4, **_POS),

@@ -208,3 +208,12 @@ def test_recorded_traces_are_complete(domain):
     m = run_graph(sc, domain_id=domain, progress=False)
     assert m['samples_recorded'] == 1000 and m['samples_missing'] == 0
     assert np.isfinite(m['position_error_rms_arcsec'])
+
+
+def test_nodes_are_console_scripts_on_path():
+    """A plain venv install puts the nodes and tools next to the interpreter."""
+    bindir = os.path.dirname(sys.executable)
+    for exe in ('plant', 'observer', 'controller', 'lamost-mount-plant',
+                'lamost-mount-observer', 'lamost-mount-controller', 'lamost-mount-sim',
+                'lamost-mount-launch', 'lamost-mount-topics'):
+        assert os.access(os.path.join(bindir, exe), os.X_OK), exe

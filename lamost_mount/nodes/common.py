@@ -3,17 +3,21 @@
 Topic names (remappable with ``--ros-args -r``), all stamped with the time of
 the encoder sample they derive from (t_k = k / rate_hz, the plant's /clock):
 
-    /mount/encoder                sensor_msgs/JointState     plant -> observer, controller
-    /mount/applied_voltage        geometry_msgs/Vector3Stamped   plant: V over [t_k, t_k+1)
-    /mount/drive_voltage          geometry_msgs/Vector3Stamped   controller -> plant
-    /mount/observer/state         sensor_msgs/JointState     observer -> controller
-    /mount/observer/acceleration  geometry_msgs/AccelStamped observer -> controller
-    /mount/observer/disturbance   geometry_msgs/WrenchStamped observer
-    /mount/reference              sensor_msgs/JointState     controller
-    /mount/truth                  sensor_msgs/JointState     plant (evaluation only)
-    /mount/truth/acceleration     geometry_msgs/AccelStamped plant (evaluation only)
-    /mount/truth/disturbance      geometry_msgs/WrenchStamped plant (evaluation only)
+    /mount/encoder                sensor_msgs/JointState          plant -> observer
+    /mount/applied_voltage        geometry_msgs/Vector3Stamped    plant: V over [t_k, t_k+1)
+    /mount/drive_voltage          geometry_msgs/Vector3Stamped    controller -> plant
+    /mount/observer/state         trajectory_msgs/JointTrajectory observer -> controller
+    /mount/observer/acceleration  geometry_msgs/AccelStamped      observer
+    /mount/observer/disturbance   geometry_msgs/WrenchStamped     observer
+    /mount/reference              trajectory_msgs/JointTrajectory controller
+    /mount/truth                  trajectory_msgs/JointTrajectory plant (evaluation only)
     /clock, /diagnostics
+
+A JointTrajectory here holds one point for joint 'azimuth': positions [rad],
+velocities [rad/s], accelerations [rad/s^2], effort = disturbance torque at the
+motor shaft [N*m]; header.stamp is the time the point is for. One message per
+hop carries what the next node needs: each remote publish costs 90-150 us in
+rclpy here, so the controller waits for one message, not two.
 """
 import math
 import signal
@@ -36,8 +40,6 @@ TOPICS = {
     'observer_disturbance': '/mount/observer/disturbance',
     'reference': '/mount/reference',
     'truth': '/mount/truth',
-    'truth_acceleration': '/mount/truth/acceleration',
-    'truth_disturbance': '/mount/truth/disturbance',
     'clock': '/clock',
     'diagnostics': '/diagnostics',
 }
@@ -47,13 +49,11 @@ TOPIC_TYPES = {
     'encoder': 'sensor_msgs/msg/JointState',
     'applied_voltage': 'geometry_msgs/msg/Vector3Stamped',
     'drive_voltage': 'geometry_msgs/msg/Vector3Stamped',
-    'observer_state': 'sensor_msgs/msg/JointState',
+    'observer_state': 'trajectory_msgs/msg/JointTrajectory',
     'observer_acceleration': 'geometry_msgs/msg/AccelStamped',
     'observer_disturbance': 'geometry_msgs/msg/WrenchStamped',
-    'reference': 'sensor_msgs/msg/JointState',
-    'truth': 'sensor_msgs/msg/JointState',
-    'truth_acceleration': 'geometry_msgs/msg/AccelStamped',
-    'truth_disturbance': 'geometry_msgs/msg/WrenchStamped',
+    'reference': 'trajectory_msgs/msg/JointTrajectory',
+    'truth': 'trajectory_msgs/msg/JointTrajectory',
     'clock': 'rosgraph_msgs/msg/Clock',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
@@ -65,8 +65,9 @@ PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: the nodes' own subscriptions: reliable, volatile (no replay of old samples
-#: to a restarted node), deep enough not to drop under load.
-DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+#: to a restarted node), shallow: a node that falls behind in realtime works on
+#: fresh samples instead of a stale backlog (lockstep never queues more than 1).
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 #: the recorder: reliable, transient local (gets the publishers' history).
@@ -164,6 +165,33 @@ class ParamBinding:
 # ----------------------------------------------------------------------- validation
 def finite(*values):
     return all(isinstance(v, float) and math.isfinite(v) for v in values)
+
+
+def trajectory_msg():
+    """A JointTrajectory with one point for the azimuth joint (reused per sample)."""
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    m = JointTrajectory(joint_names=[JOINT], points=[JointTrajectoryPoint()])
+    m.header.frame_id = JOINT
+    return m
+
+
+def set_point(msg, pos, vel, acc, effort=None):
+    pt = msg.points[0]
+    pt.positions, pt.velocities, pt.accelerations = [pos], [vel], [acc]
+    if effort is not None:
+        pt.effort = [effort]
+
+
+def trajectory_sample(msg):
+    """(position, velocity, acceleration, effort) of the azimuth point, or None."""
+    try:
+        i = list(msg.joint_names).index(JOINT)
+        pt = msg.points[0]
+        vals = (float(pt.positions[i]), float(pt.velocities[i]), float(pt.accelerations[i]),
+                float(pt.effort[i]) if len(pt.effort) > i else 0.0)
+    except (ValueError, IndexError):
+        return None
+    return vals if finite(*vals) else None
 
 
 def joint_sample(msg):

@@ -1,7 +1,7 @@
 """Controller node: reference generator + third-order HOSM (lamost_mount.hosm).
 
-For each observer estimate stamped t (state and acceleration, joined by stamp)
-it computes s = theta_hat - k(t), s' = omega_hat - k'(t), s'' = a_hat - k''(t)
+For each observer estimate stamped t (/mount/observer/state: position,
+velocity, acceleration in one message) it computes s = theta_hat - k(t), s' = omega_hat - k'(t), s'' = a_hat - k''(t)
 and publishes the drive voltage stamped t (the time from which it is meant to
 act) and the reference k(t). With position_source = 'measured' it waits for
 the encoder sample of the same stamp and uses the measured position for s.
@@ -14,18 +14,20 @@ Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import AccelStamped, Vector3Stamped
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
 from ..hosm import HOSMController
 from ..reference import make_reference
 from ..scenario import CONTROLLER
 from ..units import rad_to_arcsec
 from .common import (DATA_QOS, DIAG_QOS, PUB_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
-                     diag_status, finite, joint_sample, run_node)
+                     diag_status, joint_sample, run_node, set_point, trajectory_msg,
+                     trajectory_sample)
 
 RUNTIME = ('hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
            'sine_amplitude_arcsec', 'sine_offset_arcsec', 'sine_omega',
@@ -51,7 +53,7 @@ class ControllerNode(Node):
         self.ctrl = HOSMController.from_scenario(sc)
         self.ref = make_reference(sc)
         self.measured = sc.position_source == 'measured'
-        self.states, self.accels, self.encs = {}, {}, {}
+        self.states, self.encs = {}, {}
         self.last_idx = None
         self.cache = None
         self.err_sum2 = 0.0
@@ -59,18 +61,16 @@ class ControllerNode(Node):
         self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0)
         self.pub_cmd = self.create_publisher(Vector3Stamped, TOPICS['drive_voltage'],
                                              PUB_QOS)
-        self.pub_ref = self.create_publisher(JointState, TOPICS['reference'], PUB_QOS)
+        self.pub_ref = self.create_publisher(JointTrajectory, TOPICS['reference'], PUB_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
-        self.create_subscription(JointState, TOPICS['observer_state'], self._on_state,
+        self.create_subscription(JointTrajectory, TOPICS['observer_state'], self._on_state,
                                  DATA_QOS)
-        self.create_subscription(AccelStamped, TOPICS['observer_acceleration'],
-                                 self._on_accel, DATA_QOS)
         if self.measured:
             self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder,
                                      DATA_QOS)
         self._m_cmd = Vector3Stamped()
-        self._m_ref = JointState(name=[JOINT])
+        self._m_ref = trajectory_msg()
         self._m_cmd.header.frame_id = JOINT
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -97,18 +97,11 @@ class ControllerNode(Node):
         self._try(idx)
 
     def _on_state(self, msg):
-        sample = joint_sample(msg)
+        sample = trajectory_sample(msg)
         if sample is None:
             self.stats['rejected_invalid'] += 1
             return
         self._store(self.states, self.sclock.index(msg.header.stamp), sample)
-
-    def _on_accel(self, msg):
-        a = msg.accel.angular.z
-        if not finite(a):
-            self.stats['rejected_invalid'] += 1
-            return
-        self._store(self.accels, self.sclock.index(msg.header.stamp), a)
 
     def _on_encoder(self, msg):
         sample = joint_sample(msg)
@@ -119,18 +112,17 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ control
     def _try(self, idx):
-        if idx not in self.states or idx not in self.accels:
+        if idx not in self.states:
             return
         if self.measured and idx not in self.encs:
             return
-        pos, vel = self.states.pop(idx)
-        acc = self.accels.pop(idx)
+        pos, vel, acc, _ = self.states.pop(idx)
         if self.measured:
             pos = self.encs.pop(idx)
         ref = self.ref.derivatives(idx * self.sclock.ts)
         u = self.ctrl.compute(ref, pos, vel, acc)
         self.last_idx = idx
-        for table in (self.states, self.accels, self.encs):
+        for table in (self.states, self.encs):
             for key in [k for k in table if k < idx]:
                 del table[key]
         self.stats['commands'] += 1
@@ -147,7 +139,7 @@ class ControllerNode(Node):
         self.pub_cmd.publish(m)
         r = self._m_ref
         self.sclock.to_msg(idx, r.header.stamp)
-        r.position, r.velocity = [ref[0]], [ref[1]]
+        set_point(r, ref[0], ref[1], ref[2])
         self.pub_ref.publish(r)
 
     def _publish_diagnostics(self):

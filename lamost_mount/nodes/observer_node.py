@@ -3,8 +3,10 @@
 Subscribes to /mount/encoder and /mount/applied_voltage (the voltage the drive
 applied over [t_k, t_k+1)); for each encoder sample k it runs
 ``predict(u_k-1)`` then ``correct(y_k)`` - the offline simulator's order - and
-publishes the filtered position/velocity, the acceleration and the disturbance
-estimate stamped t_k. With delay_compensation it publishes instead the
+publishes the filtered position, velocity, acceleration and disturbance
+estimate stamped t_k: all four in one JointTrajectory on /mount/observer/state
+(what the controller uses: one message per hop), then the acceleration and
+the disturbance again as AccelStamped / WrenchStamped for plotting tools. With delay_compensation it publishes instead the
 one-step prediction for t_k+1, stamped t_k+1.
 
 lockstep: a sample waits until the applied voltage it needs has arrived, so
@@ -19,11 +21,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
 from ..observer import AdaptiveObserver
 from ..scenario import OBSERVER
 from .common import (DATA_QOS, DIAG_QOS, PUB_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
-                     diag_status, finite, joint_sample, run_node)
+                     diag_status, finite, joint_sample, run_node, set_point, trajectory_msg)
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
 KEEP = 200          # applied voltages kept (samples)
@@ -47,8 +50,8 @@ class ObserverNode(Node):
         self.last_idx = None
         self.cache = None
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
-                          voltage_missing=0, rejected_voltage=0, gaps=0)
-        self.pub_state = self.create_publisher(JointState, TOPICS['observer_state'],
+                          voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0)
+        self.pub_state = self.create_publisher(JointTrajectory, TOPICS['observer_state'],
                                                PUB_QOS)
         self.pub_acc = self.create_publisher(AccelStamped, TOPICS['observer_acceleration'],
                                              PUB_QOS)
@@ -58,11 +61,22 @@ class ObserverNode(Node):
                                               DIAG_QOS)
         self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
                                  self._on_applied, DATA_QOS)
+        if not self.realtime:
+            # lockstep: the voltage over [t_j, t_j+1) is clamp(command of sample
+            # j - command_delay_steps); taking it from the command (which reaches
+            # the plant and this node at once) keeps the plant's applied-voltage
+            # message off the loop's critical path. The plant's message, when it
+            # comes, must agree (counted as voltage_mismatch otherwise).
+            self.lead = 1 if sc.delay_compensation else 0
+            for j in range(sc.command_delay_steps):
+                self.applied[j] = 0.0
+            self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],
+                                     self._on_command, DATA_QOS)
         self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder, DATA_QOS)
-        self._m_state = JointState(name=[JOINT])
+        self._m_state = trajectory_msg()
         self._m_acc = AccelStamped()
         self._m_dist = WrenchStamped()
-        for m in (self._m_state, self._m_acc, self._m_dist):
+        for m in (self._m_acc, self._m_dist):
             m.header.frame_id = JOINT
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -76,12 +90,29 @@ class ObserverNode(Node):
         self.sc = sc
 
     # ------------------------------------------------------------------ inputs
+    def _on_command(self, msg):
+        u = msg.vector.x
+        if not finite(u):
+            return                              # the plant refuses it too
+        lim = self.sc.voltage_limit
+        idx = self.sclock.index(msg.header.stamp) - self.lead + self.sc.command_delay_steps
+        if idx not in self.applied:
+            self._store_voltage(idx, max(-lim, min(lim, u)))
+
     def _on_applied(self, msg):
         u = msg.vector.x
         if not finite(u):
             self.stats['rejected_voltage'] += 1
             return
         idx = self.sclock.index(msg.header.stamp)
+        known = self.applied.get(idx)
+        if known is not None:
+            if known != u:
+                self.stats['voltage_mismatch'] += 1
+            return
+        self._store_voltage(idx, u)
+
+    def _store_voltage(self, idx, u):
         self.applied[idx] = u
         if len(self.applied) > KEEP:
             for key in sorted(self.applied)[:len(self.applied) - KEEP]:
@@ -150,9 +181,9 @@ class ObserverNode(Node):
 
     def _publish(self, idx, est):
         sc = self.sclock
-        m = self._m_state
+        m = self._m_state                 # first: the controller waits for this one
         sc.to_msg(idx, m.header.stamp)
-        m.position, m.velocity, m.effort = [est.position], [est.velocity], [est.torque]
+        set_point(m, est.position, est.velocity, est.acceleration, est.disturbance)
         self.pub_state.publish(m)
         a = self._m_acc
         sc.to_msg(idx, a.header.stamp)

@@ -21,11 +21,12 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
 from ..encoder import Encoder
 from ..plant import MountPlant
@@ -33,7 +34,7 @@ from ..scenario import PLANT
 from ..units import arcsec_to_rad
 from ..wind import make_rng
 from .common import (CLOCK_QOS, DATA_QOS, PUB_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding,
-                     SampleClock, diag_status, finite, run_node)
+                     SampleClock, diag_status, finite, run_node, set_point, trajectory_msg)
 
 WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
 
@@ -71,11 +72,7 @@ class PlantNode(Node):
         self.pub_enc = self.create_publisher(JointState, TOPICS['encoder'], PUB_QOS)
         self.pub_app = self.create_publisher(Vector3Stamped, TOPICS['applied_voltage'],
                                              PUB_QOS)
-        self.pub_truth = self.create_publisher(JointState, TOPICS['truth'], PUB_QOS)
-        self.pub_tacc = self.create_publisher(AccelStamped, TOPICS['truth_acceleration'],
-                                              PUB_QOS)
-        self.pub_tdist = self.create_publisher(WrenchStamped, TOPICS['truth_disturbance'],
-                                               PUB_QOS)
+        self.pub_truth = self.create_publisher(JointTrajectory, TOPICS['truth'], PUB_QOS)
         self.pub_clock = self.create_publisher(ClockMsg, TOPICS['clock'], CLOCK_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
@@ -83,12 +80,10 @@ class PlantNode(Node):
                                  DATA_QOS)
         # reusable messages (rclpy serialises on publish)
         self._m_enc = JointState(name=[JOINT])
-        self._m_truth = JointState(name=[JOINT])
-        self._m_tacc = AccelStamped()
-        self._m_tdist = WrenchStamped()
+        self._m_truth = trajectory_msg()
         self._m_app = Vector3Stamped()
         self._m_clock = ClockMsg()
-        for m in (self._m_enc, self._m_truth, self._m_tacc, self._m_tdist, self._m_app):
+        for m in (self._m_enc, self._m_app):
             m.header.frame_id = JOINT
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -120,40 +115,40 @@ class PlantNode(Node):
             self._publish_sample()
 
     # ------------------------------------------------------------------ publishing
-    def _publish_sample(self):
-        """Publish clock, (early applied voltage), encoder and truth of sample k."""
+    def _publish_sample(self, applied_prev=None):
+        """Lockstep: publish sample k - the encoder first (the loop waits for it),
+        then the applied voltage(s), /clock and the truth."""
         k = self.k
-        sc = self.sclock
-        if k % self.sc.clock_every == 0:
-            self._m_clock.clock = sc.to_msg(k, self._m_clock.clock)
-            self.pub_clock.publish(self._m_clock)
-        if self.sc.command_delay_steps > 0 and not self.realtime:
-            self.u_next = self.plant.clamp(self.pending.popleft())
-            self._publish_applied(k, self.u_next)
         tr = self.plant.truth()
         pos, vel = self.encoder.measure(tr.theta, tr.omega)
         self._cache = (tr, pos, vel)
-        self._send_cached(k)
+        self._send_encoder(k)
+        if applied_prev is not None:
+            self._publish_applied(k - 1, applied_prev)
+        if self.sc.command_delay_steps > 0:
+            self.u_next = self.plant.clamp(self.pending.popleft())
+            self._publish_applied(k, self.u_next)
+        self._publish_clock(k)
+        self._send_truth(k)
 
-    def _send_cached(self, k):
-        tr, pos, vel = self._cache
-        sc = self.sclock
+    def _publish_clock(self, k):
+        if k % self.sc.clock_every == 0:
+            self._m_clock.clock = self.sclock.to_msg(k, self._m_clock.clock)
+            self.pub_clock.publish(self._m_clock)
+
+    def _send_encoder(self, k):
+        _, pos, vel = self._cache
         m = self._m_enc
-        sc.to_msg(k, m.header.stamp)
+        self.sclock.to_msg(k, m.header.stamp)
         m.position, m.velocity = [pos], [vel]
         self.pub_enc.publish(m)
+
+    def _send_truth(self, k):
+        tr = self._cache[0]
         t = self._m_truth
-        sc.to_msg(k, t.header.stamp)
-        t.position, t.velocity, t.effort = [tr.theta], [tr.omega], [tr.torque]
+        self.sclock.to_msg(k, t.header.stamp)
+        set_point(t, tr.theta, tr.omega, tr.accel, tr.disturbance)
         self.pub_truth.publish(t)
-        a = self._m_tacc
-        sc.to_msg(k, a.header.stamp)
-        a.accel.angular.z = tr.accel
-        self.pub_tacc.publish(a)
-        d = self._m_tdist
-        sc.to_msg(k, d.header.stamp)
-        d.wrench.torque.z = tr.disturbance
-        self.pub_tdist.publish(d)
 
     def _publish_applied(self, k, u):
         m = self._m_app
@@ -185,18 +180,20 @@ class PlantNode(Node):
         if idx != self.k:
             self.stats['rejected_future' if idx > self.k else 'rejected_stale'] += 1
             return
+        applied_prev = None
         if self.sc.command_delay_steps > 0:
             self.pending.append(u)
             u_apply = self.u_next
         else:
-            u_apply = self.plant.clamp(u)
-            self._publish_applied(self.k, u_apply)
+            u_apply = applied_prev = self.plant.clamp(u)
         self.plant.step(u_apply, self.sclock.ts)
         self.k += 1
         if self.k >= self.n_steps:
+            if applied_prev is not None:
+                self._publish_applied(self.k - 1, applied_prev)
             self._finish()
             return
-        self._publish_sample()
+        self._publish_sample(applied_prev)
 
     def _watchdog(self):
         if not self.started or self.finished:
@@ -209,7 +206,8 @@ class PlantNode(Node):
             self.stats['resent'] += 1
             if self.sc.command_delay_steps > 0:
                 self._publish_applied(self.k, self.u_next)
-            self._send_cached(self.k)
+            self._send_encoder(self.k)
+            self._send_truth(self.k)
             self._last_progress = (self.k, now)
 
     # ------------------------------------------------------------------ realtime
@@ -237,15 +235,15 @@ class PlantNode(Node):
             if k > 0 and (latest is None or latest[0] < k - 1):
                 self.stats['late_commands'] += 1
             u = self.plant.clamp(latest[1]) if latest is not None else 0.0
-            if k % self.sc.clock_every == 0:
-                self._m_clock.clock = self.sclock.to_msg(k, self._m_clock.clock)
-                self.pub_clock.publish(self._m_clock)
+            # the applied voltage first: the observer's prediction needs it
             self._publish_applied(k, u)
             tr = self.plant.truth()
             pos, vel = self.encoder.measure(tr.theta, tr.omega)
             self._cache = (tr, pos, vel)
-            self._send_cached(k)
+            self._send_encoder(k)
             self._published = k
+            self._publish_clock(k)
+            self._send_truth(k)
             self.plant.step(u, self.sclock.ts)
             self.k = k + 1
         if self.k >= self.n_steps:

@@ -9,35 +9,28 @@ import threading
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
 from ..metrics import compute_metrics
 from .common import DIAG_QOS, RECORD_QOS, TOPICS, SampleClock
 
 RECORDED = {
-    'truth': JointState,
-    'truth_acceleration': AccelStamped,
-    'truth_disturbance': WrenchStamped,
-    'reference': JointState,
-    'observer_acceleration': AccelStamped,
-    'observer_disturbance': WrenchStamped,
+    'truth': JointTrajectory,
+    'reference': JointTrajectory,
+    'observer_state': JointTrajectory,
     'applied_voltage': Vector3Stamped,
 }
 
 
 def _value(key, msg):
-    if key == 'truth':
-        return msg.position[0]
-    if key == 'reference':
-        return msg.position[0]
-    if key.endswith('acceleration'):
-        return msg.accel.angular.z
-    if key.endswith('disturbance'):
-        return msg.wrench.torque.z
-    return msg.vector.x
+    """(position, acceleration, effort) of a trajectory point, or the voltage."""
+    if key == 'applied_voltage':
+        return (msg.vector.x,)
+    pt = msg.points[0]
+    return (pt.positions[0], pt.accelerations[0], pt.effort[0] if len(pt.effort) else 0.0)
 
 
 class RecorderNode(Node):
@@ -100,9 +93,9 @@ class RecorderNode(Node):
             raise RuntimeError('no complete sample recorded')
         col = {k: np.array([s[k][i] for i in idx]) for k in s}
         t = idx * self.sclock.ts
-        m = compute_metrics(t, col['truth'] - col['reference'], col['truth_disturbance'],
-                            col['observer_disturbance'], col['truth_acceleration'],
-                            col['observer_acceleration'], col['applied_voltage'], settle_s)
+        truth, ref, est = col['truth'], col['reference'], col['observer_state']
+        m = compute_metrics(t, truth[:, 0] - ref[:, 0], truth[:, 2], est[:, 2], truth[:, 1],
+                            est[:, 1], col['applied_voltage'][:, 0], settle_s)
         m['samples_recorded'] = int(idx.size)
         if n_expected is not None:
             m['samples_missing'] = int(max(0, n_expected - len(s['truth'])))
