@@ -40,7 +40,8 @@ def _pdeathsig():
 
 def node_command(name, params_file, extra=()):
     """argv starting node ``name`` with the current interpreter."""
-    return [sys.executable, '-m', f'lamost_mount.nodes.{name}_node', '--ros-args',
+    module = name if name == 'container' else f'{name}_node'
+    return [sys.executable, '-m', f'lamost_mount.nodes.{module}', '--ros-args',
             '--params-file', params_file, *extra]
 
 
@@ -108,7 +109,8 @@ def wait_for_graph(node, procs, timeout=DISCOVERY_TIMEOUT_S):
                        f'{sorted(node.get_node_names())}')
 
 
-def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None):
+def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
+              container=False):
     """Run the node graph on scenario ``sc``; return the metrics dict."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -147,7 +149,8 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None):
                 raise
     spin = threading.Thread(target=_spin, daemon=True)
     spin.start()
-    graph = Graph(params_file, env, log_dir)
+    graph = Graph(params_file, env, log_dir,
+                  names=('container',) if container else NODES)
     wall0 = time.monotonic()
     interrupted = False
     failure = None
@@ -222,6 +225,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None):
         'achieved_rate_hz': num('achieved_rate_hz'),
         'domain_id': domain, 'exit_codes': codes, 'interrupted': interrupted,
         'delay_compensation': sc.delay_compensation,
+        'processes': 'container' if container else 'separate',
     })
     if failure:
         m['failure'] = failure
@@ -254,6 +258,8 @@ def main(argv=None):
                     help='observer one-step prediction (realtime; lockstep with '
                          'command_delay_steps = 1)')
     ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: isolated)')
+    ap.add_argument('--container', action='store_true',
+                    help='the three nodes in one process (composition), one executor')
     args = ap.parse_args(argv)
     extra = []
     if args.mode:
@@ -276,7 +282,7 @@ def main(argv=None):
     results = []
     for ref in refs:
         m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
-                      progress=not args.quiet)
+                      progress=not args.quiet, container=args.container)
         print(format_graph_summary(m), flush=True)
         results.append(m)
         if 'failure' in m or m.get('interrupted'):

@@ -217,3 +217,12 @@ def test_nodes_are_console_scripts_on_path():
                 'lamost-mount-observer', 'lamost-mount-controller', 'lamost-mount-sim',
                 'lamost-mount-launch', 'lamost-mount-topics'):
         assert os.access(os.path.join(bindir, exe), os.X_OK), exe
+
+
+def test_container_mode_reproduces_offline(domain):
+    sc = Scenario(duration_s=2.0, settle_s=1.0)
+    m = run_graph(sc, domain_id=domain, progress=False, container=True)
+    off, _ = simulate(sc)
+    assert m['processes'] == 'container' and m['exit_codes'] == {'container': 0}
+    assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
+    assert_no_node_left(domain)
