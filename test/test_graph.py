@@ -52,6 +52,14 @@ def test_topics_exist_with_types_and_realtime_rate(tmp_path, domain, probe):
         r = rates[TOPICS['encoder']]
         assert r is not None and r['window'] > 2000
         assert abs(r['rate_hz'] - sc.rate_hz) <= 0.02 * sc.rate_hz, r
+        # the CLI shows the same, as `ros2 topic list -t` + `ros2 topic hz` would
+        cli = subprocess.run([sys.executable, '-m', 'lamost_mount.topics', '--domain-id',
+                              str(domain), '--wait', '2', '--hz', '2', '--json'],
+                             capture_output=True, text=True, timeout=60)
+        assert cli.returncode == 0, cli.stderr
+        shown = {t['name']: t for t in json.loads(cli.stdout)}
+        assert shown[TOPICS['encoder']]['types'] == [TOPIC_TYPES['encoder']]
+        assert shown[TOPICS['encoder']]['hz']['rate_hz'] > 0.9 * sc.rate_hz
     finally:
         codes = graph.stop()
     assert codes == {'plant': 0, 'observer': 0, 'controller': 0}

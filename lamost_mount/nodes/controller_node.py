@@ -12,6 +12,7 @@ Stale or out-of-order estimates are refused and counted; a repeated estimate
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
@@ -144,6 +145,11 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self):
         values = dict(self.stats)
+        now = time.monotonic()
+        n = self.stats['commands']
+        last_n, last_t = getattr(self, '_rate_mark', (n, now))
+        values['loop_rate_hz'] = (n - last_n) / (now - last_t) if now > last_t else 0.0
+        self._rate_mark = (n, now)
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values['estimated_tracking_error_rms_arcsec'] = (
             rad_to_arcsec(math.sqrt(self.err_sum2 / self.err_n)) if self.err_n else 0.0)

@@ -15,6 +15,8 @@ missing voltage is replaced by the last known one and counted.
 
 Run: ``ros2 run lamost_mount observer --ros-args --params-file config/default.yaml``
 """
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
 from rclpy.clock import Clock, ClockType
@@ -196,6 +198,11 @@ class ObserverNode(Node):
 
     def _publish_diagnostics(self):
         values = dict(self.stats)
+        now = time.monotonic()
+        n = self.stats['samples']
+        last_n, last_t = getattr(self, '_rate_mark', (n, now))
+        values['loop_rate_hz'] = (n - last_n) / (now - last_t) if now > last_t else 0.0
+        self._rate_mark = (n, now)
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values['theta_hat'] = ' '.join(f'{v:.6g}' for v in self.obs.theta)
         level = DiagnosticStatus.OK
