@@ -27,7 +27,8 @@ setup(
         # ROS 2 Jazzy from PyPI wheels, for machines without a ROS 2 install.
         # On a ROS 2 install these come from the distribution instead.
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
-        'test': ['pytest', 'colcon-core', 'colcon-ros', 'colcon-bash',
+        'plot': ['matplotlib'],
+        'test': ['pytest', 'matplotlib', 'colcon-core', 'colcon-ros', 'colcon-bash',
                  'colcon-package-information'],
     },
     zip_safe=True,
@@ -45,6 +46,7 @@ setup(
             'lamost-mount-sim = lamost_mount.sim:main',
             'lamost-mount-launch = lamost_mount.launch:main',
             'lamost-mount-topics = lamost_mount.topics:main',
+            'lamost-mount-plot = lamost_mount.plot:main',
         ],
     },
 )

@@ -37,10 +37,12 @@ class LuGreFriction:
 
     def steady_state(self, v):
         """F_ss(v): friction in steady sliding at constant velocity v."""
+        v = float(v)
         sgn = (v > 0) - (v < 0)
         return self.sigma2 * v + self.stribeck(v) * sgn
 
     def steady_state_z(self, v):
         """Bristle deflection in steady sliding, g(v)*sign(v)."""
+        v = float(v)
         sgn = (v > 0) - (v < 0)
         return self.stribeck(v) / self.sigma0 * sgn

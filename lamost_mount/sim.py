@@ -140,6 +140,7 @@ def build_parser(prog='lamost-mount-sim'):
     ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                     help='override any parameter (YAML value syntax), repeatable')
     ap.add_argument('--json', metavar='PATH', help='write the metrics as JSON')
+    ap.add_argument('--plot', metavar='DIR', help="write the paper's figures (PNG) to DIR")
     ap.add_argument('--quiet', action='store_true', help='no progress output')
     return ap
 
@@ -177,12 +178,17 @@ def main(argv=None):
 
     refs = ['sine', 'slope'] if args.reference == 'both' else [sc.reference]
     results = []
+    traces = {}
     for ref in refs:
-        m, _ = simulate(sc.replace(reference=ref), progress=progress)
+        m, traces[ref] = simulate(sc.replace(reference=ref), progress=progress)
         if not args.quiet:
             print(file=sys.stderr)
         print(format_summary(m))
         results.append(m)
+    if args.plot:
+        from .plot import write_all
+        for path in write_all(sc, args.plot, traces):
+            print(f'wrote {path}')
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:
             json.dump(results[0] if len(results) == 1 else results, fh, indent=2,
