@@ -28,7 +28,8 @@ setup(
         # On a ROS 2 install these come from the distribution instead.
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'plot': ['matplotlib'],
-        'test': ['pytest', 'matplotlib', 'colcon-core', 'colcon-ros', 'colcon-bash',
+        'record': ['mcap', 'mcap-ros2-support'],
+        'test': ['pytest', 'matplotlib', 'mcap', 'mcap-ros2-support', 'colcon-core', 'colcon-ros', 'colcon-bash',
                  'colcon-package-information'],
     },
     zip_safe=True,

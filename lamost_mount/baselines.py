@@ -81,6 +81,14 @@ def _nonneg(where, **kw):
             raise ValueError(f'{where}: {name} must be finite and >= 0, got {val!r}')
 
 
+def _preset(cls, tuning):
+    if tuning == 'robust':
+        return cls.DEFAULT_GAINS
+    if tuning == 'aggressive':
+        return cls.AGGRESSIVE_GAINS
+    raise ValueError(f"tuning must be 'robust' or 'aggressive', got {tuning!r}")
+
+
 def _sat(x, lim):
     return lim if x > lim else (-lim if x < -lim else x)
 
@@ -146,11 +154,12 @@ class PIPCascade:
         self.anti_windup = bool(anti_windup)
         self.reset()
 
-    DEFAULT_GAINS = dict(kp=40.0, ki=400.0, kv=45000.0)
+    DEFAULT_GAINS = dict(kp=53.0, ki=840.0, kv=1.0e5)
+    AGGRESSIVE_GAINS = dict(kp=53.0, ki=840.0, kv=6.0e5)
 
     @classmethod
-    def from_scenario(cls, sc, **gains):
-        g = dict(cls.DEFAULT_GAINS)
+    def from_scenario(cls, sc, tuning='robust', **gains):
+        g = dict(_preset(cls, tuning))
         g.setdefault('velocity_limit', 0.9 * sc.voltage_limit / (sc.gear_ratio * sc.Ke))
         g.update(gains)
         return cls(sc.ts, voltage_limit=sc.voltage_limit, **g)
@@ -192,7 +201,8 @@ class PID:
     refined by the grid search.
     """
 
-    DEFAULT_GAINS = dict(kp=1.8e6, ki=1.8e7, kd=4.5e4, tau_d=0.0)
+    DEFAULT_GAINS = dict(kp=5.3e6, ki=8.4e7, kd=1.0e5, tau_d=0.0)
+    AGGRESSIVE_GAINS = dict(kp=3.2e7, ki=5.0e8, kd=6.0e5, tau_d=0.0)
 
     def __init__(self, ts, kp, ki, kd, voltage_limit, tau_d=0.0, model=None,
                  feedforward=True, anti_windup=True):
@@ -211,8 +221,8 @@ class PID:
         self.reset()
 
     @classmethod
-    def from_scenario(cls, sc, **gains):
-        g = dict(cls.DEFAULT_GAINS)
+    def from_scenario(cls, sc, tuning='robust', **gains):
+        g = dict(_preset(cls, tuning))
         g.update(gains)
         return cls(sc.ts, voltage_limit=sc.voltage_limit, model=MotorModel.from_scenario(sc),
                    **g)
@@ -260,7 +270,8 @@ class BoundaryLayerSMC:
     with ideal estimates s' = -c s, c = Kt K / (R phi J N).
     """
 
-    DEFAULT_GAINS = dict(lam=60.0, K=48.0, phi=1e-6, tau=0.002)
+    DEFAULT_GAINS = dict(lam=40.0, K=48.0, phi=4.8e-4, tau=0.002)
+    AGGRESSIVE_GAINS = dict(lam=80.0, K=48.0, phi=1.2e-4, tau=0.002)
 
     def __init__(self, ts, lam, K, phi, voltage_limit, model, tau=0.002,
                  equivalent=True, disturbance=True):
@@ -279,8 +290,8 @@ class BoundaryLayerSMC:
         self.reset()
 
     @classmethod
-    def from_scenario(cls, sc, **gains):
-        g = dict(cls.DEFAULT_GAINS)
+    def from_scenario(cls, sc, tuning='robust', **gains):
+        g = dict(_preset(cls, tuning))
         g.update(gains)
         return cls(sc.ts, voltage_limit=sc.voltage_limit, model=MotorModel.from_scenario(sc),
                    **g)
@@ -348,7 +359,7 @@ class LevantDifferentiator:
     def from_scenario(cls, sc, lipschitz=None):
         return cls(sc.ts, cls.DEFAULT_LIPSCHITZ if lipschitz is None else lipschitz)
 
-    DEFAULT_LIPSCHITZ = 1.0
+    DEFAULT_LIPSCHITZ = 12.0     # rad/s^3, grid {5..500} on the default scenario
 
     def reset(self):
         self.z = None
@@ -398,10 +409,10 @@ def loop_figures(controller, model, w=None):
         if c.equivalent:
             fb = fb + model.k_acc * c.lam * s - model.k_emf * s
         Lg, Nref = fb * P, g * c.lam * P
-        if c.equivalent:
-            Nref = Nref + 0 * P
     else:
         raise TypeError(f'no linear model for {type(controller).__name__}')
+    zoh = np.exp(-s * controller.ts / 2.0)     # hold: half a sample of delay
+    Lg, Nref = Lg * zoh, Nref * zoh
     T = Nref / (1.0 + Lg)
     mag = np.abs(Lg)
     ic = int(np.argmax(mag < 1.0))

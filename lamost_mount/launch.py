@@ -110,7 +110,7 @@ def wait_for_graph(node, procs, timeout=DISCOVERY_TIMEOUT_S):
 
 
 def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
-              container=False):
+              container=False, record=None):
     """Run the node graph on scenario ``sc``; return the metrics dict."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -138,7 +138,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     context = rclpy.Context()
     # the launcher handles SIGINT/SIGTERM itself (stop the nodes, then report)
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-    recorder = RecorderNode(sc.rate_hz, context=context)
+    recorder = RecorderNode(sc.rate_hz, record=record is not None, context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(recorder)
     def _spin():
@@ -200,6 +200,11 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         m, _, _ = recorder.score(sc.settle_s, n_steps)
     except (RuntimeError, ValueError) as exc:
         m = {'error': str(exc)}
+    if record is not None:
+        from .mcap_record import write_mcap
+        write_mcap(record, sorted(recorder.bag, key=lambda r: r[3]))
+        m['record'] = record
+        m['recorded_messages'] = len(recorder.bag)
     rclpy.try_shutdown(context=context)      # wakes the spinning thread
     spin.join(timeout=5.0)
     executor.shutdown()
@@ -258,6 +263,9 @@ def main(argv=None):
                     help='observer one-step prediction (realtime; lockstep with '
                          'command_delay_steps = 1)')
     ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: isolated)')
+    ap.add_argument('--record', metavar='FILE.mcap',
+                    help='record every topic to MCAP (ROS 2 encoding); with --reference '
+                         "both, '-sine'/'-slope' is inserted before the suffix")
     ap.add_argument('--container', action='store_true',
                     help='the three nodes in one process (composition), one executor')
     args = ap.parse_args(argv)
@@ -281,8 +289,12 @@ def main(argv=None):
     refs = ['sine', 'slope'] if args.reference == 'both' else [sc.reference]
     results = []
     for ref in refs:
+        record = args.record
+        if record and len(refs) > 1:
+            stem, ext = os.path.splitext(record)
+            record = f'{stem}-{ref}{ext or ".mcap"}'
         m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
-                      progress=not args.quiet, container=args.container)
+                      progress=not args.quiet, container=args.container, record=record)
         print(format_graph_summary(m), flush=True)
         results.append(m)
         if 'failure' in m or m.get('interrupted'):

@@ -6,6 +6,7 @@ the end and joined by sample index, then scored by lamost_mount.metrics exactly
 as the offline simulator scores its traces.
 """
 import threading
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -15,7 +16,8 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from ..metrics import compute_metrics
-from .common import DIAG_QOS, RECORD_QOS, TOPICS, SampleClock
+from ..topics import message_class
+from .common import CLOCK_QOS, DIAG_QOS, RECORD_QOS, TOPIC_TYPES, TOPICS, SampleClock
 
 RECORDED = {
     'truth': JointTrajectory,
@@ -36,28 +38,41 @@ def _value(key, msg):
 class RecorderNode(Node):
     """Collects the evaluation topics of one run."""
 
-    def __init__(self, rate_hz, **kwargs):
+    def __init__(self, rate_hz, record=False, **kwargs):
         super().__init__('lamost_mount_recorder', **kwargs)
         self.sclock = SampleClock(rate_hz)
         self.raw = {key: [] for key in RECORDED}
         self.lock = threading.Lock()
         self.last_truth = -1
         self.diagnostics = {}
+        #: with record=True: (topic, type, cdr bytes, receipt time ns) of every topic
+        self.bag = [] if record else None
         for key, mtype in RECORDED.items():
             self.create_subscription(mtype, TOPICS[key], self._make_cb(key), RECORD_QOS,
                                      raw=True)
+        if record:
+            for key, type_name in TOPIC_TYPES.items():
+                if key in RECORDED:
+                    continue
+                qos = {'clock': CLOCK_QOS, 'diagnostics': DIAG_QOS}.get(key, RECORD_QOS)
+                self.create_subscription(message_class(type_name), TOPICS[key],
+                                         self._make_cb(key), qos, raw=True)
         self.create_subscription(DiagnosticArray, TOPICS['diagnostics'], self._on_diag,
                                  DIAG_QOS)
         self._truth_count = 0
 
     def _make_cb(self, key):
-        store = self.raw[key]
-        if key == 'truth':
-            def cb(data):
+        store = self.raw.get(key)
+        bag, topic, type_name = self.bag, TOPICS[key], TOPIC_TYPES[key]
+
+        def cb(data):
+            if store is not None:
                 store.append(data)
+            if bag is not None:
+                bag.append((topic, type_name, data, time.time_ns()))
+            if key == 'truth':
                 self._truth_count += 1
-            return cb
-        return store.append
+        return cb
 
     def _on_diag(self, msg):
         for st in msg.status:
