@@ -43,6 +43,12 @@ plant:
   ros__parameters:
     # RK4 integration sub-steps per sample; an integer in [1, 1000]
     substeps: 10
+    # true inertia / nominal (model) inertia (robustness case); a finite number in [0.1, 10.0]
+    mismatch_J: 1.0
+    # true Kt / nominal, applied to Ke too (equal in SI for a DC motor; robustness case); a finite number in [0.1, 10.0]
+    mismatch_Kt: 1.0
+    # true resistance / nominal (robustness case); a finite number in [0.1, 10.0]
+    mismatch_R: 1.0
     # /clock is published every clock_every samples [samples]; an integer in [1, 100000]
     clock_every: 1
     # load position at t = 0 [arcsec]; a finite number in [-1300000.0, 1300000.0]

@@ -73,7 +73,9 @@ class MountPlant:
                                      sc.sigma1, sc.sigma2)
         wind = WindTorque(sc.wind_constant_torque, sc.wind_gust_amplitude, sc.wind_hold_s,
                           make_rng(sc.seed, 'wind'), enabled=sc.wind_enabled)
-        return cls(sc.J_load, sc.gear_ratio, sc.J_motor, sc.Kt, sc.Ke, sc.R, sc.L,
+        # the nominal values are the observer's model; mismatch_* make the plant differ
+        return cls(sc.J_load * sc.mismatch_J, sc.gear_ratio, sc.J_motor * sc.mismatch_J,
+                   sc.Kt * sc.mismatch_Kt, sc.Ke * sc.mismatch_Kt, sc.R * sc.mismatch_R, sc.L,
                    sc.voltage_limit, friction=friction, wind=wind,
                    cogging_amplitude=sc.cogging_amplitude,
                    cogging_periods=sc.cogging_periods, substeps=sc.substeps,

@@ -137,6 +137,13 @@ PARAMS = (
        'over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay'),
     # --- plant ------------------------------------------------------------
     _p('substeps', PLANT, 10, 'RK4 integration sub-steps per sample', '', lo=1, hi=1000),
+    _p('mismatch_J', PLANT, 1.0, 'true inertia / nominal (model) inertia (robustness case)',
+       '', lo=0.1, hi=10.0),
+    _p('mismatch_Kt', PLANT, 1.0, 'true Kt / nominal, applied to Ke too (equal in SI for a '
+       'DC motor; robustness case)', '',
+       lo=0.1, hi=10.0),
+    _p('mismatch_R', PLANT, 1.0, 'true resistance / nominal (robustness case)', '',
+       lo=0.1, hi=10.0),
     _p('clock_every', PLANT, 1, '/clock is published every clock_every samples', 'samples',
        lo=1, hi=100000),
     _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',

@@ -79,3 +79,13 @@ def test_same_seed_same_run_bit_for_bit():
         assert np.array_equal(a[key], b[key])
     assert not np.array_equal(a['wind'], c['wind'])
     assert not np.array_equal(a['pos_meas'], c['pos_meas'])
+
+
+def test_mismatch_factors_change_the_plant_not_the_model():
+    from lamost_mount.observer import AdaptiveObserver
+    sc = Scenario(mismatch_J=1.2, mismatch_Kt=0.9, mismatch_R=1.3)
+    p = MountPlant.from_scenario(sc)
+    assert p.J_eq == pytest.approx(1.2 * Scenario().J_eq)
+    assert (p.Kt, p.Ke, p.R) == pytest.approx((9.0, 9.0, 2.6))
+    nominal = AdaptiveObserver.from_scenario(Scenario())
+    assert np.array_equal(AdaptiveObserver.from_scenario(sc).F, nominal.F)
