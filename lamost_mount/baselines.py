@@ -19,30 +19,40 @@ at 200 rad/s; 1 V gives 1.66e-3 rad/s^2 (5 N*m at the motor shaft); the
 disturbance d ~ 5 +- 3 N*m (LuGre + wind, 10 ms steps) is ~1 V.
 
 Tuning (default scenario, 1 kHz). Method: pole placement on the linear
-model above, then a small grid search around it on the closed loop of
-:func:`run_loop` (full plant, encoder noise, adaptive observer; 6 s sine
-run, seed 1, error RMS after 2 s), checked on both references. The
-bandwidths are those of the linear model with ideal estimates, no sampling
-(:func:`loop_figures`): crossover w_c of the loop gain broken at the plant
-input, phase margin PM, and the -3 dB frequency w_T of the feedback-only
-closed loop theta/k (feed-forward off).
+model above ((s + 50)^4 for the PID loop, whose pole sum is fixed at
+200 rad/s by the armature), then grid searches on the closed loop of
+:func:`run_loop` (full plant, encoder noise, adaptive observer; 6 s sine,
+seed 1, error RMS after 2 s; PID 54 points kd 3e4..1.6e6, SMC 18 points).
+The simulated error keeps falling as the gains rise up to a crossover of
+~400 rad/s, where the phase margin on the linear model is < 10 deg: that
+optimum relies on the simulated plant equalling the design model. Two
+presets therefore: ``tuning='robust'`` (default: best grid point with
+PM >= 30 deg) and ``tuning='aggressive'`` (grid optimum). Figures from
+:func:`loop_figures` (linear model, ideal estimates, ZOH as half a sample
+of delay): crossover w_c of the loop broken at the plant input, phase
+margin PM, -3 dB frequency w_T of theta/k with feed-forward off.
+Errors: 20 s, seed 1, scored after 5 s (sine / slope, RMS, arcsec).
 
-======================  ===========================================  =================
-controller              gains (defaults of from_scenario)            w_c / PM / w_T
-======================  ===========================================  =================
-PIPCascade              kp = 40 1/s, ki = 400 1/s^2,                 62 rad/s / 40 deg
-                        kv = 45000 V s/rad, |w_cmd| <= 0.43 rad/s    / 105 rad/s
-PID                     kp = 1.8e6 V/rad, ki = 1.8e7 V/(rad s),      62 rad/s / 40 deg
-                        kd = 4.5e4 V s/rad, tau_d = 0 s, ff on       / 105 rad/s
-BoundaryLayerSMC        lam = 60 1/s, K = 48 V, phi = 1e-6 rad/s,    see class doc
-                        equivalent control + d_hat (tau 2 ms)
-======================  ===========================================  =================
+=================  ==========================================  ===============  ===============
+controller         gains                                        w_c, PM, w_T     RMS sine/slope
+=================  ==========================================  ===============  ===============
+PIPCascade robust  kp=53 1/s, ki=840 1/s^2, kv=1e5 V s/rad,     140 r/s, 30 deg  0.0131/0.0120
+                   |w_cmd| <= 0.43 rad/s                        142 r/s
+PIPCascade aggr.   kv=6e5 V s/rad (kp, ki as robust)            425 r/s, 6 deg   0.0043/0.0044
+PID robust         kp=5.3e6 V/rad, ki=8.4e7 V/(rad s),          140 r/s, 30 deg  0.0131/0.0120
+                   kd=1e5 V s/rad, tau_d=0, feed-forward on     245 r/s
+PID aggressive     kp=3.2e7, ki=5e8, kd=6e5                     425 r/s, 6 deg   0.0043/0.0044
+SMC robust         lam=40 1/s, K=48 V, phi=4.8e-4 rad/s,        162 r/s, 35 deg  0.0124/0.0102
+                   tau=2 ms (K/phi = 1e5 V s/rad)               40 r/s (= lam)
+SMC aggressive     lam=80 1/s, phi=1.2e-4 rad/s                 364 r/s, 7 deg   0.0046/0.0045
+HOSM + Levant      Eq. 12 a=24 V; L=12 rad/s^3 (grid 5..500)    --               0.0388/0.0376
+HOSM + observer    default (sim.py)                             --               0.0039/0.0038
+=================  ==========================================  ===============  ===============
 
-(The table is filled from the tuning run; see the class docstrings for the
-design steps. PIPCascade with k' feed-forward and PID with derivative on the
-velocity error are the same linear loop: kd = kv, kp_PID = kv kp,
-ki_PID = kv ki; they differ in the feed-forward, the velocity-command limit
-and the anti-windup.)
+PIPCascade with k' feed-forward and PID with derivative on the velocity
+error are the same linear loop (kd = kv, kp_PID = kv kp, ki_PID = kv ki);
+they differ only in the k'' feed-forward (negligible here), the velocity
+command limit and the anti-windup, and measure the same.
 
 :class:`LevantDifferentiator` is Levant's robust exact differentiator of
 order 2 (discrete), to feed HOSM from the encoder alone; :func:`run_loop`
@@ -135,11 +145,10 @@ class PIPCascade:
     the voltage or the velocity command is saturated and the error would
     drive it further into saturation (``anti_windup=False`` disables it).
 
-    Design: with k' fed forward this is the PID loop kd = kv, kp kv, ki kv.
-    kv places the velocity loop s^2 + 200 s + 33 + 0.331 kv near
-    w_n = 125 rad/s; kp, ki then put the outer poles near 40 rad/s
-    (pole placement of s^4 + 200 s^3 + 0.331 (kv s^2 + kv kp s + kv ki)),
-    refined by the grid search (module docstring).
+    Design: with k' fed forward this is the PID loop kd = kv, kp kv, ki kv
+    (characteristic s^4 + 200 s^3 + (33 + 0.331 kv) s^2 + 0.331 kv kp s +
+    0.331 kv ki), started from (s + 50)^4 and refined by the grid search
+    (module docstring).
     """
 
     def __init__(self, ts, kp, ki, kv, voltage_limit, velocity_limit=math.inf,
@@ -198,7 +207,7 @@ class PID:
     Design: s^4 + 200 s^3 + (33 + 0.331 kd) s^2 + 0.331 kp s + 0.331 ki; the
     sum of the poles is fixed at 200 rad/s by the armature, so (s + 50)^4 is
     the natural pole-placement start (kd = 4.5e4, kp = 1.5e6, ki = 1.9e7),
-    refined by the grid search.
+    refined by the grid search (module docstring).
     """
 
     DEFAULT_GAINS = dict(kp=5.3e6, ki=8.4e7, kd=1.0e5, tau_d=0.0)
