@@ -119,6 +119,12 @@ controller:
     tracking_rate_arcsec_s: 15.041
     # tracking ramp offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
     tracking_offset_arcsec: 0.0
+    # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; offline only), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder; offline only), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see baselines.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'
+    controller: 'hosm'
+    # gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' (grid optimum, < 10 deg); one of 'robust', 'aggressive'
+    baseline_tuning: 'robust'
+    # Levant differentiator constant L >= |s'''| [rad/s^3]; a finite number in (0.0, 1000000.0]
+    levant_lipschitz: 12.0
     # 'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 (continuous away from the origin: about half the error when sampled); one of 'levant', 'quasi_continuous'
     hosm_law: 'levant'
     # a in Eq. 12: voltage magnitude, <= voltage_limit [V]; a finite number in (0.0, 10000.0]

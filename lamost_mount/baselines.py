@@ -21,7 +21,7 @@ disturbance d ~ 5 +- 3 N*m (LuGre + wind, 10 ms steps) is ~1 V.
 Tuning (default scenario, 1 kHz). Method: pole placement on the linear
 model above ((s + 50)^4 for the PID loop, whose pole sum is fixed at
 200 rad/s by the armature), then grid searches on the closed loop of
-:func:`run_loop` (full plant, encoder noise, adaptive observer; 6 s sine,
+:func:`run_loop` (= sim.simulate: full plant, encoder noise, adaptive observer; 6 s sine,
 seed 1, error RMS after 2 s; PID 54 points kd 3e4..1.6e6, SMC 18 points).
 The simulated error keeps falling as the gains rise up to a crossover of
 ~400 rad/s, where the phase margin on the linear model is < 10 deg: that
@@ -434,62 +434,33 @@ def loop_figures(controller, model, w=None):
             'peak_closed_loop_db': float(20 * np.log10(np.max(np.abs(T))))}
 
 
-def run_loop(sc, controller, reference=None, duration=None, state_source='observer',
-             differentiator=None, settle=None, reference_obj=None):
-    """The offline loop of sim.ServoLoop.step with any controller; returns metrics.
+def make_controller(sc):
+    """The controller object a scenario selects (``controller`` parameter)."""
+    from .hosm import HOSMController
+    if sc.controller in ('hosm', 'hosm_true_accel', 'hosm_levant'):
+        return HOSMController.from_scenario(sc)
+    cls = {'pip': PIPCascade, 'pid': PID, 'smc': BoundaryLayerSMC}[sc.controller]
+    return cls.from_scenario(sc, tuning=sc.baseline_tuning)
 
-    Each sample: truth -> encoder.measure -> observer.correct -> controller ->
-    plant.step -> observer.predict. ``state_source='levant'`` feeds the
-    controller from ``differentiator`` (a :class:`LevantDifferentiator` run on
-    s = y_pos - k(t_k)) instead of the observer: position k + z0, velocity
-    k' + z1, acceleration k'' + z2. No command delay. Returns a dict with
-    position_error_rms_arcsec, position_error_max_arcsec (t >= settle),
-    voltage_clamped, finite, and the error trace 'error' [rad]."""
+
+def run_loop(sc, controller, reference=None, duration=None, state_source='observer',
+             settle=None, reference_obj=None):
+    """sim.simulate with a given controller object; returns its metrics plus traces.
+
+    ``state_source='levant'`` feeds the controller from a
+    :class:`LevantDifferentiator` on s = y_pos - k(t_k) instead of the observer.
+    Adds 'finite', and the traces 'error' [rad], 't' and 'voltage'."""
+    from .sim import simulate
     if state_source not in ('observer', 'levant'):
         raise ValueError(f'unknown state_source {state_source!r}')
-    duration = sc.duration_s if duration is None else float(duration)
-    settle = sc.settle_s if settle is None else float(settle)
-    n = int(round(duration * sc.rate_hz))
-    ts = sc.ts
-    plant = MountPlant.from_scenario(sc)
-    encoder = Encoder(sc.position_noise, sc.velocity_noise, make_rng(sc.seed, 'encoder'),
-                      arcsec_to_rad(sc.encoder_resolution_arcsec))
-    observer = AdaptiveObserver.from_scenario(sc) if state_source == 'observer' else None
-    ref = reference_obj if reference_obj is not None else make_reference(sc, reference)
-    if state_source == 'levant' and differentiator is None:
-        differentiator = LevantDifferentiator.from_scenario(sc)
-    if hasattr(controller, 'reset'):
-        controller.reset()
-    if differentiator is not None:
-        differentiator.reset()
-    t_arr = np.empty(n)
-    err = np.empty(n)
-    volt = np.empty(n)
-    for k in range(n):
-        t = k * ts
-        truth = plant.truth()
-        y = encoder.measure(truth.theta, truth.omega)
-        r = ref.derivatives(t)
-        if observer is not None:
-            est = observer.correct(*y)
-            pos, vel, acc = est.position, est.velocity, est.acceleration
-        else:
-            z0, z1, z2 = differentiator.update(y[0] - r[0])
-            pos, vel, acc = r[0] + z0, r[1] + z1, r[2] + z2
-        u = controller.compute(r, pos, vel, acc)
-        u = plant.step(u, ts)
-        if observer is not None:
-            observer.predict(u)
-        t_arr[k], err[k], volt[k] = truth.t, truth.theta - r[0], u
-    w = t_arr >= settle - 1e-12
-    e = err[w]
-    return {
-        'position_error_rms_arcsec': rad_to_arcsec(float(np.sqrt(np.mean(e * e)))),
-        'position_error_max_arcsec': rad_to_arcsec(float(np.max(np.abs(e)))),
-        'voltage_rms': float(np.sqrt(np.mean(volt[w] ** 2))),
-        'voltage_clamped': plant.clamped,
-        'finite': bool(np.isfinite(err).all() and np.isfinite(volt).all()),
-        'error': err,
-        't': t_arr,
-        'voltage': volt,
-    }
+    over = {'controller': 'hosm_levant'} if state_source == 'levant' else {}
+    if duration is not None:
+        over['duration_s'] = float(duration)
+    if settle is not None:
+        over['settle_s'] = float(settle)
+    m, tr = simulate(sc.replace(**over), reference=reference, controller=controller,
+                     reference_obj=reference_obj)
+    err = tr['theta'] - tr['ref']
+    m.update(error=err, t=tr['t'], voltage=tr['voltage'],
+             finite=bool(np.isfinite(err).all() and np.isfinite(tr['voltage']).all()))
+    return m

@@ -219,6 +219,17 @@ PARAMS = (
        'arcsec/s', lo=-1.0e6, hi=1.0e6),
     _p('tracking_offset_arcsec', CONTROLLER, 0.0, 'tracking ramp offset', 'arcsec',
        lo=-1.3e6, hi=1.3e6),
+    _p('controller', CONTROLLER, 'hosm',
+       "'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true "
+       "acceleration: the observer's upper bound; offline only), 'hosm_levant' (HOSM fed by "
+       "Levant's differentiator on the encoder; offline only), 'pip' (PI-P cascade), 'pid', "
+       "'smc' (boundary-layer sliding mode); see baselines.py",
+       choices=('hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc')),
+    _p('baseline_tuning', CONTROLLER, 'robust',
+       "gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' "
+       '(grid optimum, < 10 deg)', choices=('robust', 'aggressive')),
+    _p('levant_lipschitz', CONTROLLER, 12.0, "Levant differentiator constant L >= |s'''|",
+       'rad/s^3', hi=1.0e6, **_POS),
     _p('hosm_law', CONTROLLER, 'levant',
        "'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 "
        "(continuous away from the origin: about half the error when sampled)",

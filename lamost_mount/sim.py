@@ -27,7 +27,6 @@ import time
 import numpy as np
 
 from .encoder import Encoder
-from .hosm import HOSMController
 from .metrics import compute_metrics
 from .observer import AdaptiveObserver
 from .plant import MountPlant
@@ -40,7 +39,8 @@ from .wind import make_rng
 class ServoLoop:
     """The sampled control loop of one scenario (all components, SI units)."""
 
-    def __init__(self, sc, reference=None):
+    def __init__(self, sc, reference=None, controller=None, reference_obj=None):
+        from .baselines import LevantDifferentiator, make_controller
         self.sc = sc
         self.ts = sc.ts
         self.plant = MountPlant.from_scenario(sc)
@@ -48,8 +48,13 @@ class ServoLoop:
                                make_rng(sc.seed, 'encoder'),
                                arcsec_to_rad(sc.encoder_resolution_arcsec))
         self.observer = AdaptiveObserver.from_scenario(sc)
-        self.controller = HOSMController.from_scenario(sc)
-        self.reference = make_reference(sc, reference)
+        self.controller = controller if controller is not None else make_controller(sc)
+        if hasattr(self.controller, 'reset'):
+            self.controller.reset()
+        self.differentiator = (LevantDifferentiator.from_scenario(sc)
+                               if sc.controller == 'hosm_levant' else None)
+        self.reference = (reference_obj if reference_obj is not None
+                          else make_reference(sc, reference))
         self.k = 0
         # commands waiting to be applied (command_delay_steps of them)
         self.pending = deque([0.0] * sc.command_delay_steps)
@@ -67,11 +72,15 @@ class ServoLoop:
             u_now = self.pending[0] if self.pending else self.plant.u
             ctl_est = self.observer.lookahead(u_now)
             ctl_ref = self.reference.derivatives(t + self.ts)
-        pos = ctl_est.position
+        pos, vel, acc = ctl_est.position, ctl_est.velocity, ctl_est.acceleration
         if self.sc.position_source == 'measured':
             pos = y[0] + (ctl_est.position - est.position)
-        u_cmd = self.controller.compute(ctl_ref, pos, ctl_est.velocity,
-                                        ctl_est.acceleration)
+        if self.sc.controller == 'hosm_true_accel':
+            acc = truth.accel                  # the observer's upper bound
+        elif self.differentiator is not None:  # Levant: s, s', s'' from the encoder alone
+            z0, z1, z2 = self.differentiator.update(y[0] - ctl_ref[0])
+            pos, vel, acc = ctl_ref[0] + z0, ctl_ref[1] + z1, ctl_ref[2] + z2
+        u_cmd = self.controller.compute(ctl_ref, pos, vel, acc)
         self.pending.append(u_cmd)
         u = self.plant.step(self.pending.popleft(), self.ts)
         self.observer.predict(u)
@@ -84,11 +93,15 @@ TRACE_FIELDS = ('t', 'theta', 'omega', 'accel', 'disturbance', 'friction', 'wind
                 'ref', 'ref_vel', 'voltage')
 
 
-def simulate(sc, reference=None, duration=None, progress=None):
-    """Run a scenario; return (metrics dict, traces dict of numpy arrays)."""
+def simulate(sc, reference=None, duration=None, progress=None, controller=None,
+             reference_obj=None):
+    """Run a scenario; return (metrics dict, traces dict of numpy arrays).
+
+    ``controller`` / ``reference_obj`` replace the scenario's controller or
+    reference with a given object (same interface)."""
     duration = sc.duration_s if duration is None else float(duration)
     n = int(round(duration * sc.rate_hz))
-    loop = ServoLoop(sc, reference)
+    loop = ServoLoop(sc, reference, controller, reference_obj)
     tr = {f: np.empty(n) for f in TRACE_FIELDS}
     wall0 = time.perf_counter()
     report_every = max(1, n // 20)
@@ -106,6 +119,7 @@ def simulate(sc, reference=None, duration=None, progress=None):
                         tr['accel'], tr['acc_hat'], tr['voltage'], sc.settle_s)
     m.update({
         'reference': reference or sc.reference,
+        'controller': sc.controller,
         'rate_hz': sc.rate_hz,
         'duration_s': duration,
         'seed': sc.seed,

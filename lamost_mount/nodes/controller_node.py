@@ -22,7 +22,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from ..hosm import HOSMController
+from ..baselines import make_controller
 from ..reference import make_reference
 from ..scenario import CONTROLLER
 from ..units import rad_to_arcsec
@@ -30,7 +30,7 @@ from .common import (DATA_QOS, DIAG_QOS, PUB_QOS, JOINT, TOPICS, ParamBinding, S
                      diag_status, joint_sample, run_node, set_point, trajectory_msg,
                      trajectory_sample)
 
-RUNTIME = ('hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
+RUNTIME = ('baseline_tuning', 'hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
            'sine_amplitude_arcsec', 'sine_offset_arcsec', 'sine_omega',
            'slope_rate_arcsec_s', 'slope_offset_arcsec', 'tracking_rate_arcsec_s',
            'tracking_offset_arcsec')
@@ -50,8 +50,13 @@ class ControllerNode(Node):
             from ..scenario import ConfigError
             raise ConfigError("parameter 'position_source' must be 'observer' with "
                               'delay_compensation (the measurement is a sample old)')
+        if sc.controller in ('hosm_true_accel', 'hosm_levant'):
+            from ..scenario import ConfigError
+            raise ConfigError(f"parameter 'controller' must be one of 'hosm', 'pip', 'pid', "
+                              f"'smc' in the node graph, got {sc.controller!r} (offline "
+                              'simulator only)')
         self.sclock = SampleClock(sc.rate_hz)
-        self.ctrl = HOSMController.from_scenario(sc)
+        self.ctrl = make_controller(sc)
         self.ref = make_reference(sc)
         self.measured = sc.position_source == 'measured'
         self.states, self.encs = {}, {}
@@ -77,7 +82,7 @@ class ControllerNode(Node):
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_params(self, sc, changes):
-        self.ctrl = HOSMController.from_scenario(sc)
+        self.ctrl = make_controller(sc)
         self.ref = make_reference(sc)
         self.sc = sc
         self.get_logger().info(f'applied at runtime: {changes}')
