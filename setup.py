@@ -48,6 +48,7 @@ setup(
             'lamost-mount-launch = lamost_mount.launch:main',
             'lamost-mount-topics = lamost_mount.topics:main',
             'lamost-mount-plot = lamost_mount.plot:main',
+            'lamost-mount-bench = lamost_mount.bench:main',
         ],
     },
 )

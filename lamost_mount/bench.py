@@ -1,0 +1,212 @@
+"""lamost-mount-bench: the comparison table against the paper and the baselines.
+
+    lamost-mount-bench --quick        # a few minutes on 2 cores
+    lamost-mount-bench                # the full grid (long)
+
+1. Accuracy: every controller/estimator row, both references, rates 200 Hz /
+   1 kHz / 5 kHz and encoder noise 0 / 0.001" / 0.01" (quick: the rates at
+   0.001" and the noises at 1 kHz; full: every combination), several seeds:
+   position-error RMS and max [arcsec], torque ripple [N*m RMS about a 20 ms
+   mean], copper loss [W], disturbance-estimate nrmse - mean and spread.
+   Robustness at 1 kHz, 0.001": one sample of command delay (with and without
+   compensation), plant/model mismatch (J +20 %, Kt -10 %, R +30 %).
+2. Graph check: the 1 kHz default scenario through the ROS graph, lockstep and
+   realtime, against the offline number.
+Writes bench/results.json and bench/results.md (--out) and shows progress.
+"""
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+from .scenario import Scenario
+from .sim import simulate
+
+#: (row label, scenario overrides)
+ROWS = (
+    ('HOSM Eq. 12 + adaptive observer (default)', {}),
+    ('HOSM quasi-continuous + adaptive observer', {'hosm_law': 'quasi_continuous'}),
+    ('HOSM Eq. 12 + paper observer as printed', {'regressor': 'paper',
+                                                 'adaptation': 'gradient',
+                                                 'adaptation_rate': 1e14}),
+    ('HOSM Eq. 12 + true acceleration (bound)', {'controller': 'hosm_true_accel'}),
+    ('HOSM Eq. 12 + Levant differentiator', {'controller': 'hosm_levant'}),
+    ('PI-P cascade (robust)', {'controller': 'pip'}),
+    ('PID (robust)', {'controller': 'pid'}),
+    ('boundary-layer SMC (robust)', {'controller': 'smc'}),
+    ('PID (aggressive, PM < 10 deg)', {'controller': 'pid', 'baseline_tuning': 'aggressive'}),
+)
+REFERENCE_ROW = ROWS[0][0]
+ROBUSTNESS = (
+    ('1 sample command delay', {'command_delay_steps': 1}),
+    ('1 sample delay + compensation', {'command_delay_steps': 1,
+                                       'delay_compensation': True}),
+    ('mismatch J +20 %, Kt -10 %, R +30 %', {'mismatch_J': 1.2, 'mismatch_Kt': 0.9,
+                                             'mismatch_R': 1.3}),
+)
+
+
+def torque_ripple(tr, settle, window_s=0.02):
+    """RMS of the motor torque about its 20 ms moving mean [N*m]."""
+    t, T = tr['t'], tr['torque']
+    ts = t[1] - t[0]
+    n = max(1, int(round(window_s / ts)))
+    kernel = np.ones(n) / n
+    mean = np.convolve(T, kernel, mode='same')
+    w = t >= settle
+    return float(np.sqrt(np.mean((T[w] - mean[w]) ** 2)))
+
+
+def copper_loss(tr, sc, settle):
+    """Mean R i^2 over the scored window [W] (plant's true R)."""
+    i = tr['torque'] / (sc.Kt * sc.mismatch_Kt)
+    w = tr['t'] >= settle
+    return float(np.mean(sc.R * sc.mismatch_R * i[w] ** 2))
+
+
+def run_cell(sc, reference):
+    m, tr = simulate(sc, reference=reference)
+    return {'rms': m['position_error_rms_arcsec'], 'max': m['position_error_max_arcsec'],
+            'ripple': torque_ripple(tr, sc.settle_s), 'copper': copper_loss(tr, sc, sc.settle_s),
+            'dnrmse': m['disturbance_estimate_nrmse'], 'clamped': m['voltage_clamped']}
+
+
+def aggregate(cells):
+    out = {}
+    for key in cells[0]:
+        vals = np.array([c[key] for c in cells], dtype=float)
+        out[key] = {'mean': float(np.mean(vals)), 'min': float(np.min(vals)),
+                    'max': float(np.max(vals))}
+    return out
+
+
+def grid(quick):
+    rates, noises = (200.0, 1000.0, 5000.0), (0.0, 0.001, 0.01)
+    if quick:
+        return [(r, 0.001) for r in rates] + [(1000.0, n) for n in noises if n != 0.001]
+    return [(r, n) for r in rates for n in noises]
+
+
+def fmt(a, key, digits=4):
+    v = a[key]
+    if v['max'] - v['min'] <= 1e-12 * max(1.0, abs(v['mean'])):
+        return f'{v["mean"]:.{digits}f}'
+    return f'{v["mean"]:.{digits}f} ({v["min"]:.{digits}f}–{v["max"]:.{digits}f})'
+
+
+def markdown(results):
+    meta = results['meta']
+    lines = [f'Measured {meta["date"]} on {meta["machine"]}, {meta["setting"]} setting: '
+             f'{meta["duration_s"]:g} s runs scored after {meta["settle_s"]:g} s, seeds '
+             f'{meta["seeds"]}; mean (min–max over seeds). Ratio = row RMS / default-row RMS '
+             'in the same cell.', '']
+    for ref in ('sine', 'slope'):
+        lines += [f'**{ref}** reference', '',
+                  '| controller / estimator | rate | noise | RMS ″ | max ″ | ratio | ripple N·m '
+                  '| copper W | dist. nrmse |', '|---|---|---|---|---|---|---|---|---|']
+        for row in results['accuracy']:
+            if row['reference'] != ref:
+                continue
+            base = next(r for r in results['accuracy'] if r['reference'] == ref and
+                        r['rate_hz'] == row['rate_hz'] and r['noise_arcsec'] == row['noise_arcsec']
+                        and r['row'] == REFERENCE_ROW)
+            ratio = row['agg']['rms']['mean'] / base['agg']['rms']['mean']
+            a = row['agg']
+            lines.append(f"| {row['row']} | {row['rate_hz']:.0f} | {row['noise_arcsec']:g} | "
+                         f"{fmt(a, 'rms')} | {fmt(a, 'max')} | {ratio:.2f} | "
+                         f"{fmt(a, 'ripple', 2)} | {fmt(a, 'copper', 2)} | "
+                         f"{fmt(a, 'dnrmse', 2)} |")
+        lines.append('')
+    lines += ['**robustness** (default controller, 1 kHz, 0.001″)', '',
+              '| case | reference | RMS ″ | max ″ | dist. nrmse |', '|---|---|---|---|---|']
+    for row in results['robustness']:
+        a = row['agg']
+        lines.append(f"| {row['case']} | {row['reference']} | {fmt(a, 'rms')} | "
+                     f"{fmt(a, 'max')} | {fmt(a, 'dnrmse', 2)} |")
+    if results.get('graph'):
+        lines += ['', '**graph check** (default scenario, sine, 1 kHz, seed 1)', '',
+                  '| run | RMS ″ | max ″ | sim-s / wall-s | late | missed |',
+                  '|---|---|---|---|---|---|']
+        for g in results['graph']:
+            lines.append(f"| {g['run']} | {g['rms']:.5f} | {g['max']:.5f} | "
+                         f"{g['speed']:.2f} | {g['late']} | {g['missed']} |")
+    return '\n'.join(lines) + '\n'
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog='lamost-mount-bench', description=__doc__.split('\n')[0])
+    ap.add_argument('--quick', action='store_true', help='the few-minutes setting')
+    ap.add_argument('--seeds', type=int, help='seeds per cell (quick 2, full 3)')
+    ap.add_argument('--out', default='bench', help='output folder (default: bench)')
+    ap.add_argument('--no-graph', action='store_true', help='skip the ROS graph check')
+    args = ap.parse_args(argv)
+    quick = args.quick
+    duration, settle = (6.0, 2.0) if quick else (20.0, 5.0)
+    seeds = list(range(1, 1 + (args.seeds or (2 if quick else 3))))
+    cells = grid(quick)
+    jobs = [(label, over, ref, rate, noise) for label, over in ROWS
+            for ref in ('sine', 'slope') for rate, noise in cells]
+    jobs += [(case, over, ref, 1000.0, 0.001) for case, over in ROBUSTNESS
+             for ref in ('sine', 'slope')]
+    total = len(jobs) * len(seeds)
+    done = 0
+    t0 = time.monotonic()
+    results = {'meta': {'date': time.strftime('%Y-%m-%d'), 'setting': 'quick' if quick else 'full',
+                        'machine': f'{platform.node()} {platform.machine()}, '
+                                   f'{os.cpu_count()} cores, Python {platform.python_version()}',
+                        'duration_s': duration, 'settle_s': settle, 'seeds': seeds},
+               'accuracy': [], 'robustness': []}
+    for i, (label, over, ref, rate, noise) in enumerate(jobs):
+        runs = []
+        for seed in seeds:
+            sc = Scenario(duration_s=duration, settle_s=settle, rate_hz=rate,
+                          position_noise_arcsec=noise, seed=seed, **over)
+            runs.append(run_cell(sc, ref))
+            done += 1
+            el = time.monotonic() - t0
+            print(f'\r  {done}/{total} runs, {el:.0f} s elapsed, ~{el / done * (total - done):.0f}'
+                  ' s left', end='', file=sys.stderr, flush=True)
+        entry = {'reference': ref, 'rate_hz': rate, 'noise_arcsec': noise,
+                 'agg': aggregate(runs), 'runs': runs}
+        if i < len(ROWS) * 2 * len(cells):
+            results['accuracy'].append({'row': label, **entry})
+        else:
+            results['robustness'].append({'case': label, **entry})
+    print(file=sys.stderr)
+    if not args.no_graph:
+        from .launch import run_graph
+        sc = Scenario(duration_s=duration, settle_s=settle)
+        off, _ = simulate(sc)
+        results['graph'] = [{'run': 'offline', 'rms': off['position_error_rms_arcsec'],
+                             'max': off['position_error_max_arcsec'],
+                             'speed': off['realtime_factor'], 'late': 0, 'missed': 0}]
+        for label, over in (('lockstep graph', {}),
+                            ('realtime graph', {'mode': 'realtime'}),
+                            ('realtime graph + compensation', {'mode': 'realtime',
+                                                               'delay_compensation': True})):
+            print(f'  graph: {label}', file=sys.stderr, flush=True)
+            m = run_graph(sc.replace(**over), progress=False)
+            results['graph'].append({
+                'run': label, 'rms': m.get('position_error_rms_arcsec', float('nan')),
+                'max': m.get('position_error_max_arcsec', float('nan')),
+                'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
+                'late': m['late_commands'], 'missed': m['missed_commands']})
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, 'results.json'), 'w', encoding='utf-8') as fh:
+        json.dump(results, fh, indent=1, sort_keys=True)
+        fh.write('\n')
+    md = markdown(results)
+    with open(os.path.join(args.out, 'results.md'), 'w', encoding='utf-8') as fh:
+        fh.write(md)
+    print(md)
+    print(f'wrote {args.out}/results.json and {args.out}/results.md '
+          f'({time.monotonic() - t0:.0f} s)', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
