@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Timing of the ROS node graph: lockstep speed and realtime late/missed commands.
 
-    python bench/bench_graph.py [--duration 10] [--rates 1000] [--seed 1]
+    python bench/bench_graph.py [--duration 10] [--rates 500 1000 2000] [--container]
+
+Loop latency = encoder publish -> command arrival at the plant (median, p99,
+max); CPU = user + system time of each node process / wall time.
 
 For each rate: a lockstep run (simulated seconds per wall second, accuracy
 against the offline simulator) and realtime runs without and with delay
@@ -23,14 +26,18 @@ def line(label, m):
     return (f'{label:34s} RMS {m["position_error_rms_arcsec"]:.5f}" max '
             f'{m["position_error_max_arcsec"]:.5f}"  {m["sim_time_s"] / m["run_wall_time_s"]:.2f}'
             f' sim-s/wall-s  late {m["late_commands"]} ({100 * m["late_commands"] / n:.1f} %)'
-            f'  missed {m["missed_commands"]} ({100 * m["missed_commands"] / n:.1f} %)')
+            f'  missed {m["missed_commands"]} ({100 * m["missed_commands"] / n:.1f} %)'
+            f'  loop latency median {m["loop_latency_median_us"]:.0f} us, p99 '
+            f'{m["loop_latency_p99_us"]:.0f} us, max {m["loop_latency_max_us"]:.0f} us  CPU '
+            + ', '.join(f'{k} {v:.0f} %' for k, v in sorted(m['cpu_percent'].items())))
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--duration', type=float, default=10.0)
     ap.add_argument('--settle', type=float, default=3.0)
-    ap.add_argument('--rates', type=float, nargs='+', default=[1000.0])
+    ap.add_argument('--rates', type=float, nargs='+', default=[500.0, 1000.0, 2000.0])
+    ap.add_argument('--container', action='store_true', help='nodes in one process')
     ap.add_argument('--seed', type=int, default=1)
     args = ap.parse_args()
     print(f'# {platform.node()}, {time.strftime("%Y-%m-%d")}, duration {args.duration} s, '
@@ -47,11 +54,13 @@ def main():
         off1c, _ = simulate(base.replace(command_delay_steps=1, delay_compensation=True))
         print(f'{"offline, 1 delay + compensation":34s} RMS '
               f'{off1c["position_error_rms_arcsec"]:.5f}"')
-        print(line(f'lockstep {int(rate)} Hz', run_graph(base, progress=False)), flush=True)
+        c = args.container
+        print(line(f'lockstep {int(rate)} Hz', run_graph(base, progress=False, container=c)),
+              flush=True)
         for comp in (False, True):
             sc = base.replace(mode='realtime', delay_compensation=comp)
             label = f'realtime {int(rate)} Hz' + (' + compensation' if comp else '')
-            print(line(label, run_graph(sc, progress=False)), flush=True)
+            print(line(label, run_graph(sc, progress=False, container=c)), flush=True)
 
 
 if __name__ == '__main__':

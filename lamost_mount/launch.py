@@ -59,6 +59,19 @@ class Graph:
                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 start_new_session=True, preexec_fn=_pdeathsig)
 
+    def cpu_seconds(self):
+        """{name: user + system CPU seconds so far} of the running nodes."""
+        out = {}
+        tick = os.sysconf('SC_CLK_TCK')
+        for n, p in self.procs.items():
+            try:
+                with open(f'/proc/{p.pid}/stat', 'rb') as fh:
+                    fields = fh.read().rsplit(b')', 1)[1].split()
+                out[n] = (int(fields[11]) + int(fields[12])) / tick
+            except (OSError, IndexError, ValueError):
+                pass
+        return out
+
     def dead(self):
         """{name: returncode} of nodes that exited."""
         return {n: p.returncode for n, p in self.procs.items() if p.poll() is not None}
@@ -191,6 +204,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        cpu = graph.cpu_seconds()
         codes = graph.stop()
         if progress:
             print(file=sys.stderr)
@@ -231,6 +245,10 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         'domain_id': domain, 'exit_codes': codes, 'interrupted': interrupted,
         'delay_compensation': sc.delay_compensation,
         'processes': 'container' if container else 'separate',
+        'loop_latency_median_us': num('loop_latency_median_us', float('nan')),
+        'loop_latency_p99_us': num('loop_latency_p99_us', float('nan')),
+        'loop_latency_max_us': num('loop_latency_max_us', float('nan')),
+        'cpu_percent': {n: 100.0 * c / wall for n, c in cpu.items()},
     })
     if failure:
         m['failure'] = failure

@@ -64,6 +64,8 @@ class PlantNode(Node):
                           resent=0, late_ticks=0)
         self._latest = None                  # realtime: (index, volts)
         self._published = -1                 # realtime: newest sample published
+        self._pub_ns = {}                    # sample -> monotonic ns of its encoder publish
+        self._latency_us = []                # encoder publish -> command arrival, per sample
         self._received = set()
         self._wall_start = None
         self._wall_end = None
@@ -141,7 +143,16 @@ class PlantNode(Node):
         m = self._m_enc
         self.sclock.to_msg(k, m.header.stamp)
         m.position, m.velocity = [pos], [vel]
+        self._pub_ns.setdefault(k, time.monotonic_ns())
         self.pub_enc.publish(m)
+
+    def _note_latency(self, idx):
+        t = self._pub_ns.pop(idx, None)
+        if t is not None and len(self._latency_us) < 1_000_000:
+            self._latency_us.append((time.monotonic_ns() - t) / 1000.0)
+        if len(self._pub_ns) > 2000:                 # samples never answered
+            for key in sorted(self._pub_ns)[:1000]:
+                del self._pub_ns[key]
 
     def _send_truth(self, k):
         tr = self._cache[0]
@@ -174,12 +185,14 @@ class PlantNode(Node):
                 return
             self._received.add(idx)
             self._latest = (idx, u)
+            self._note_latency(idx)
             return
         if self.finished or not self.started:
             return
         if idx != self.k:
             self.stats['rejected_future' if idx > self.k else 'rejected_stale'] += 1
             return
+        self._note_latency(idx)
         applied_prev = None
         if self.sc.command_delay_steps > 0:
             self.pending.append(u)
@@ -275,6 +288,11 @@ class PlantNode(Node):
                       wall_time_s=((self._wall_end or time.monotonic()) - self._wall_start)
                       if self._wall_start else 0.0)
         values.update(self.stats)
+        if self._latency_us:
+            lat = sorted(self._latency_us)
+            values['loop_latency_median_us'] = lat[len(lat) // 2]
+            values['loop_latency_p99_us'] = lat[min(len(lat) - 1, int(0.99 * len(lat)))]
+            values['loop_latency_max_us'] = lat[-1]
         level = DiagnosticStatus.OK
         msg = 'finished' if self.finished else ('running' if self.started else
                                                  'waiting for observer and controller')
