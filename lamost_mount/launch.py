@@ -123,7 +123,7 @@ def wait_for_graph(node, procs, timeout=DISCOVERY_TIMEOUT_S):
 
 
 def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
-              container=False, record=None):
+              container=False, record=None, plot=None):
     """Run the node graph on scenario ``sc``; return the metrics dict."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -211,7 +211,13 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     wall = time.monotonic() - wall0
     status = recorder.plant_status()
     try:
-        m, _, _ = recorder.score(sc.settle_s, n_steps)
+        m, _, col = recorder.score(sc.settle_s, n_steps)
+        if plot is not None:
+            from .nodes.recorder_node import plot_traces
+            from .plot import friction_figure, trace_figures
+            os.makedirs(plot, exist_ok=True)
+            friction_figure(sc, os.path.join(plot, 'fig2_friction.png'))
+            m['figures'] = trace_figures(plot_traces(col), sc.reference, sc.settle_s, plot)
     except (RuntimeError, ValueError) as exc:
         m = {'error': str(exc)}
     if record is not None:
@@ -312,7 +318,8 @@ def main(argv=None):
             stem, ext = os.path.splitext(record)
             record = f'{stem}-{ref}{ext or ".mcap"}'
         m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
-                      progress=not args.quiet, container=args.container, record=record)
+                      progress=not args.quiet, container=args.container, record=record,
+                      plot=args.plot)
         print(format_graph_summary(m), flush=True)
         results.append(m)
         if 'failure' in m or m.get('interrupted'):

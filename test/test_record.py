@@ -14,8 +14,12 @@ def test_mcap_has_every_topic_with_counts_and_values(tmp_path, domain):
     from mcap_ros2.reader import read_ros2_messages
     path = str(tmp_path / 'run.mcap')
     sc = Scenario(duration_s=1.0, settle_s=0.5)
-    m = run_graph(sc, domain_id=domain, progress=False, record=path)
+    figs = tmp_path / 'figs'
+    m = run_graph(sc, domain_id=domain, progress=False, record=path, plot=str(figs))
     assert 'failure' not in m and m['recorded_messages'] > 7000
+    # --plot on the launcher: the sine figures of the graph run, from the recorder
+    assert len(m['figures']) == 4 and (figs / 'fig2_friction.png').stat().st_size > 20_000
+    assert all(f.stat().st_size > 20_000 for f in figs.glob('fig*_sine.png'))
     with open(path, 'rb') as fh:
         summary = make_reader(fh).get_summary()
     channels = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}

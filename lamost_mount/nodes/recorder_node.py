@@ -28,11 +28,12 @@ RECORDED = {
 
 
 def _value(key, msg):
-    """(position, acceleration, effort) of a trajectory point, or the voltage."""
+    """(position, acceleration, effort, velocity) of a trajectory point, or the voltage."""
     if key == 'applied_voltage':
         return (msg.vector.x,)
     pt = msg.points[0]
-    return (pt.positions[0], pt.accelerations[0], pt.effort[0] if len(pt.effort) else 0.0)
+    return (pt.positions[0], pt.accelerations[0], pt.effort[0] if len(pt.effort) else 0.0,
+            pt.velocities[0])
 
 
 class RecorderNode(Node):
@@ -112,6 +113,15 @@ class RecorderNode(Node):
         m = compute_metrics(t, truth[:, 0] - ref[:, 0], truth[:, 2], est[:, 2], truth[:, 1],
                             est[:, 1], col['applied_voltage'][:, 0], settle_s)
         m['samples_recorded'] = int(idx.size)
+        col['t'] = t
         if n_expected is not None:
             m['samples_missing'] = int(max(0, n_expected - len(s['truth'])))
         return m, idx, col
+
+
+def plot_traces(col):
+    """The recorded columns as the trace dict lamost_mount.plot draws."""
+    truth, ref, est = col['truth'], col['reference'], col['observer_state']
+    return {'t': col['t'], 'theta': truth[:, 0], 'omega': truth[:, 3], 'accel': truth[:, 1],
+            'disturbance': truth[:, 2], 'd_hat': est[:, 2], 'acc_hat': est[:, 1],
+            'ref': ref[:, 0], 'ref_vel': ref[:, 3], 'voltage': col['applied_voltage'][:, 0]}
