@@ -49,6 +49,12 @@ plant:
     mismatch_Kt: 1.0
     # true resistance / nominal (robustness case); a finite number in [0.1, 10.0]
     mismatch_R: 1.0
+    # structural mode of the load against the driven wheel (0: rigid; robustness case) [Hz]; a finite number in [0.0, 1000.0]
+    structural_mode_hz: 0.0
+    # share of J_load in the structural mode; a finite number in [0.01, 0.99]
+    structural_mode_fraction: 0.3
+    # damping ratio of the structural mode; a finite number in [0.0, 1.0]
+    structural_mode_damping: 0.02
     # /clock is published every clock_every samples [samples]; an integer in [1, 100000]
     clock_every: 1
     # load position at t = 0 [arcsec]; a finite number in [-1300000.0, 1300000.0]

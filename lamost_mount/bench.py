@@ -9,7 +9,8 @@
    position-error RMS and max [arcsec], torque ripple [N*m RMS about a 20 ms
    mean], copper loss [W], disturbance-estimate nrmse - mean and spread.
    Robustness at 1 kHz, 0.001": one sample of command delay (with and without
-   compensation), plant/model mismatch (J +20 %, Kt -10 %, R +30 %).
+   compensation), plant/model mismatch (J +20 %, Kt -10 %, R +30 %), a 10 Hz
+   structural mode.
 2. Graph check: the 1 kHz default scenario through the ROS graph, lockstep and
    realtime, against the offline number.
 Writes bench/results.json and bench/results.md (--out) and shows progress.
@@ -47,6 +48,7 @@ ROBUSTNESS = (
                                        'delay_compensation': True}),
     ('mismatch J +20 %, Kt -10 %, R +30 %', {'mismatch_J': 1.2, 'mismatch_Kt': 0.9,
                                              'mismatch_R': 1.3}),
+    ('10 Hz structural mode (30 % of J_load, zeta 0.02)', {'structural_mode_hz': 10.0}),
 )
 
 

@@ -16,6 +16,12 @@ shaft:
 
     d = (F_friction(omega, z) + T_wind(t)) / N + Delta(theta)
 
+Optional structural mode (``structural_mode_hz`` > 0, a robustness case): a
+fraction of J_load sits on a torsional spring/damper against the driven wheel
+(its frequency with the wheel held is structural_mode_hz); the wind then acts
+on that structure and d carries the spring torque instead:
+d = (F + k (theta - theta_s) + c (omega - omega_s)) / N + Delta.
+
 with friction and wind acting on the load and Delta the unmodeled dynamics,
 here motor cogging Delta = A_cog sin(n_cog N theta) [N*m]. The third line is
 the armature L i' = u - R i - Ke N omega multiplied by Kt.
@@ -42,7 +48,8 @@ class MountPlant:
 
     def __init__(self, J_load, gear_ratio, J_motor, Kt, Ke, R, L, voltage_limit,
                  friction=None, wind=None, cogging_amplitude=0.0, cogging_periods=36,
-                 substeps=10, theta0=0.0):
+                 substeps=10, theta0=0.0, mode_hz=0.0, mode_fraction=0.3,
+                 mode_damping=0.02):
         for name, val in (('J_load', J_load), ('gear_ratio', gear_ratio), ('Kt', Kt),
                           ('Ke', Ke), ('R', R), ('L', L), ('voltage_limit', voltage_limit)):
             if not (math.isfinite(val) and val > 0):
@@ -50,6 +57,18 @@ class MountPlant:
         if not (J_motor >= 0) or int(substeps) < 1:
             raise ValueError('plant: J_motor must be >= 0 and substeps >= 1')
         self.N = float(gear_ratio)
+        # structural mode: a fraction of the load inertia (tube, mirror) sits on a
+        # torsional spring k, damper c against the driven wheel; the encoder reads
+        # the wheel; the wind acts on that structure. mode_hz = 0: one rigid body.
+        self.mode = mode_hz > 0
+        if self.mode:
+            if not (0 < mode_fraction < 1 and mode_damping >= 0):
+                raise ValueError('plant: mode fraction must be in (0, 1), damping >= 0')
+            self.J_s = mode_fraction * J_load
+            w = 2 * math.pi * mode_hz
+            self.k_s = self.J_s * w * w                 # mode frequency with the wheel held
+            self.c_s = 2 * mode_damping * math.sqrt(self.k_s * self.J_s)
+            J_load = (1 - mode_fraction) * J_load
         self.J_eq = J_load / self.N ** 2 + J_motor
         self.Kt, self.Ke, self.R, self.L = float(Kt), float(Ke), float(R), float(L)
         self.voltage_limit = float(voltage_limit)
@@ -61,6 +80,7 @@ class MountPlant:
         # state
         self.t = 0.0
         self.theta, self.omega, self.T, self.z, self.E_R = float(theta0), 0.0, 0.0, 0.0, 0.0
+        self.theta_s, self.omega_s = float(theta0), 0.0     # structure (mode on)
         self.u = 0.0
         self.clamped = 0          # number of commands clamped to the limit
 
@@ -79,11 +99,15 @@ class MountPlant:
                    sc.voltage_limit, friction=friction, wind=wind,
                    cogging_amplitude=sc.cogging_amplitude,
                    cogging_periods=sc.cogging_periods, substeps=sc.substeps,
-                   theta0=arcsec_to_rad(sc.initial_position_arcsec))
+                   theta0=arcsec_to_rad(sc.initial_position_arcsec),
+                   mode_hz=sc.structural_mode_hz, mode_fraction=sc.structural_mode_fraction,
+                   mode_damping=sc.structural_mode_damping)
 
     # ------------------------------------------------------------------
-    def _deriv(self, theta, omega, T, z, u, t_wind):
-        """Right-hand side; returns (theta', omega', T', z', E_R', d, F)."""
+    def _deriv(self, theta, omega, T, z, u, t_wind, extra=0.0):
+        """Right-hand side; returns (theta', omega', T', z', E_R', d, F).
+
+        ``extra``: load-side torque of the structural mode on the wheel."""
         fr = self.friction
         if fr is not None:
             r = omega / fr.vs
@@ -93,7 +117,7 @@ class MountPlant:
         else:
             zd = 0.0
             F = 0.0
-        d = (F + t_wind) / self.N
+        d = (F + t_wind + extra) / self.N
         if self.cog_amp:
             d += self.cog_amp * math.sin(self.cog_k * theta)
         L = self.L
@@ -104,6 +128,13 @@ class MountPlant:
                 zd,
                 self.R * i * i,
                 d, F)
+
+    def _deriv_flex(self, x, u, t_wind):
+        """Right-hand side with the structural mode; x has 7 states."""
+        theta, omega, T, z, _, th_s, om_s = x
+        tau_s = self.k_s * (theta - th_s) + self.c_s * (omega - om_s)
+        k = self._deriv(theta, omega, T, z, u, 0.0, extra=tau_s)
+        return k[:5] + (om_s, (tau_s - t_wind) / self.J_s), k[5], k[6]
 
     def clamp(self, u):
         """The voltage the drive can apply: u limited to +-voltage_limit.
@@ -128,6 +159,10 @@ class MountPlant:
         self.u = u
         tw = self.wind.torque(self.t) if self.wind is not None else 0.0
         h = dt / self.substeps
+        if self.mode:
+            self._step_flexible(u, tw, h)
+            self.t += dt
+            return u
         h2 = 0.5 * h
         x1, x2, x3, x4, x5 = self.theta, self.omega, self.T, self.z, self.E_R
         f = self._deriv
@@ -146,10 +181,29 @@ class MountPlant:
         self.t += dt
         return u
 
+    def _step_flexible(self, u, tw, h):
+        """RK4 over the 7 states of the plant with the structural mode."""
+        f = self._deriv_flex
+        x = (self.theta, self.omega, self.T, self.z, self.E_R, self.theta_s, self.omega_s)
+        for _ in range(self.substeps):
+            k1 = f(x, u, tw)[0]
+            k2 = f(tuple(a + 0.5 * h * b for a, b in zip(x, k1)), u, tw)[0]
+            k3 = f(tuple(a + 0.5 * h * b for a, b in zip(x, k2)), u, tw)[0]
+            k4 = f(tuple(a + h * b for a, b in zip(x, k3)), u, tw)[0]
+            x = tuple(a + h / 6.0 * (b1 + 2.0 * (b2 + b3) + b4)
+                      for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
+        (self.theta, self.omega, self.T, self.z, self.E_R, self.theta_s,
+         self.omega_s) = x
+
     def truth(self):
         """Ground truth at the current time (for evaluation, never for control)."""
         tw = self.wind.torque(self.t) if self.wind is not None else 0.0
-        k = self._deriv(self.theta, self.omega, self.T, self.z, self.u, tw)
+        if self.mode:
+            kd, d, F = self._deriv_flex((self.theta, self.omega, self.T, self.z, self.E_R,
+                                         self.theta_s, self.omega_s), self.u, tw)
+            k = kd[:5] + (d, F)
+        else:
+            k = self._deriv(self.theta, self.omega, self.T, self.z, self.u, tw)
         return PlantTruth(self.t, self.theta, self.omega, k[1], self.T, self.T / self.Kt,
                           k[5], k[6], tw, self.z, self.E_R)
 

@@ -89,3 +89,32 @@ def test_mismatch_factors_change_the_plant_not_the_model():
     assert (p.Kt, p.Ke, p.R) == pytest.approx((9.0, 9.0, 2.6))
     nominal = AdaptiveObserver.from_scenario(Scenario())
     assert np.array_equal(AdaptiveObserver.from_scenario(sc).F, nominal.F)
+
+
+def test_structural_mode_frequency_and_energy():
+    """Two-mass mode: free motion at sqrt(k (1/J_s + 1/J_wheel)); energy conserved (zeta 0)."""
+    p = bare_plant(mode_hz=10.0, mode_fraction=0.3, mode_damping=0.0, substeps=20)
+    p.theta_s = 1e-6                         # structure deflected, all at rest
+    def energy():
+        rel = p.theta - p.theta_s
+        return (p.energy() + 0.5 * p.J_s * p.omega_s ** 2 + 0.5 * p.k_s * rel ** 2)
+    e0 = energy()
+    rel = []
+    for _ in range(2000):
+        p.step(0.0, 1e-3)
+        rel.append(p.theta - p.theta_s)
+    assert energy() + p.E_R == pytest.approx(e0, rel=1e-7)
+    rel = np.array(rel)
+    crossings = np.flatnonzero(np.diff(np.sign(rel)) != 0)
+    f = (len(crossings) - 1) / 2 / ((crossings[-1] - crossings[0]) * 1e-3)
+    J_wheel = 0.7 * 3e5 + 0.2 * 100 ** 2
+    expected = 10.0 * np.sqrt(1 + 0.3 * 3e5 / J_wheel)
+    assert f == pytest.approx(expected, rel=0.02)
+
+
+def test_structural_mode_off_is_the_rigid_plant():
+    from lamost_mount.sim import simulate
+    a, _ = simulate(Scenario(duration_s=1.0, settle_s=0.5))
+    b, _ = simulate(Scenario(duration_s=1.0, settle_s=0.5, structural_mode_hz=0.0,
+                             structural_mode_fraction=0.5))
+    assert a['position_error_rms_arcsec'] == b['position_error_rms_arcsec']
