@@ -4,7 +4,9 @@
     python bench/bench_graph.py [--duration 10] [--rates 500 1000 2000] [--container]
 
 Loop latency = encoder publish -> command arrival at the plant (median, p99,
-max); CPU = user + system time of each node process / wall time.
+max); hops = per-topic latency from the DDS source timestamp to the receiving
+node's take (encoder -> observer, state -> controller, command -> plant);
+CPU = user + system time of each node process / wall time.
 
 For each rate: a lockstep run (simulated seconds per wall second, accuracy
 against the offline simulator) and realtime runs without and with delay
@@ -29,7 +31,10 @@ def line(label, m):
             f'  missed {m["missed_commands"]} ({100 * m["missed_commands"] / n:.1f} %)'
             f'  loop latency median {m["loop_latency_median_us"]:.0f} us, p99 '
             f'{m["loop_latency_p99_us"]:.0f} us, max {m["loop_latency_max_us"]:.0f} us  CPU '
-            + ', '.join(f'{k} {v:.0f} %' for k, v in sorted(m['cpu_percent'].items())))
+            + ', '.join(f'{k} {v:.0f} %' for k, v in sorted(m['cpu_percent'].items()))
+            + '  hops (DDS source->received, median/p99 us) '
+            + ', '.join(f'{k} {v.get("median", float("nan")):.0f}/{v.get("p99", float("nan")):.0f}'
+                        for k, v in m['hop_latency_us'].items()))
 
 
 def main():

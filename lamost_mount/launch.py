@@ -210,6 +210,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
             print(file=sys.stderr)
     wall = time.monotonic() - wall0
     status = recorder.plant_status()
+    recorder_status = {n: recorder.status(n) for n in NODES}
     try:
         m, _, col = recorder.score(sc.settle_s, n_steps)
         if plot is not None:
@@ -256,6 +257,14 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         'loop_latency_max_us': num('loop_latency_max_us', float('nan')),
         'cpu_percent': {n: 100.0 * c / wall for n, c in cpu.items()},
     })
+    # per-hop topic latency (DDS source -> received timestamps, measured by the receiver)
+    hops = {}
+    for node, key in (('observer', 'hop_encoder'), ('controller', 'hop_state'),
+                      ('plant', 'hop_command')):
+        st = recorder_status.get(node, {})
+        hops[key[4:]] = {q: float(st[f'{key}_{q}_us']) for q in ('median', 'p99', 'max')
+                         if f'{key}_{q}_us' in st}
+    m['hop_latency_us'] = hops
     if failure:
         m['failure'] = failure
         m['logs'] = log_dir

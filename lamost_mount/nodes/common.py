@@ -204,6 +204,34 @@ def joint_sample(msg):
     return (pos, vel) if finite(pos, vel) else None
 
 
+# ----------------------------------------------------------------------- latency
+class HopLatency:
+    """Per-hop topic latency of one input: DDS received - source timestamp [us].
+
+    Both stamps come from the middleware's MessageInfo (system clock, the same
+    on one host), so this is the publish-to-take latency of that topic."""
+
+    def __init__(self, cap=1_000_000):
+        self.samples = []
+        self.cap = cap
+
+    def add(self, info):
+        try:
+            dt = (info['received_timestamp'] - info['source_timestamp']) / 1000.0
+        except (KeyError, TypeError):
+            return
+        if len(self.samples) < self.cap:
+            self.samples.append(dt)
+
+    def summary(self, prefix):
+        if not self.samples:
+            return {}
+        lat = sorted(self.samples)
+        return {f'{prefix}_median_us': lat[len(lat) // 2],
+                f'{prefix}_p99_us': lat[min(len(lat) - 1, int(0.99 * len(lat)))],
+                f'{prefix}_max_us': lat[-1]}
+
+
 # ----------------------------------------------------------------------- diagnostics
 def diag_status(name, level, message, values):
     from diagnostic_msgs.msg import DiagnosticStatus, KeyValue

@@ -26,7 +26,8 @@ from ..baselines import make_controller
 from ..reference import make_reference
 from ..scenario import CONTROLLER
 from ..units import rad_to_arcsec
-from .common import (DATA_QOS, DIAG_QOS, PUB_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
+from .common import (DATA_QOS, DIAG_QOS, JOINT, PUB_QOS, TOPICS, HopLatency, ParamBinding,
+                     SampleClock,
                      diag_status, joint_sample, run_node, set_point, trajectory_msg,
                      trajectory_sample)
 
@@ -62,6 +63,7 @@ class ControllerNode(Node):
         self.states, self.encs = {}, {}
         self.last_idx = None
         self.cache = None
+        self.hop = HopLatency()              # /mount/observer/state publish -> take
         self.err_sum2 = 0.0
         self.err_n = 0
         self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0)
@@ -102,7 +104,8 @@ class ControllerNode(Node):
             del table[min(table)]
         self._try(idx)
 
-    def _on_state(self, msg):
+    def _on_state(self, msg, info):
+        self.hop.add(info)
         sample = trajectory_sample(msg)
         if sample is None:
             self.stats['rejected_invalid'] += 1
@@ -158,6 +161,7 @@ class ControllerNode(Node):
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values['estimated_tracking_error_rms_arcsec'] = (
             rad_to_arcsec(math.sqrt(self.err_sum2 / self.err_n)) if self.err_n else 0.0)
+        values.update(self.hop.summary('hop_state'))
         values['reference'] = self.sc.reference
         values['hosm_law'] = self.sc.hosm_law
         level = DiagnosticStatus.OK

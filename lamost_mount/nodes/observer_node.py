@@ -27,7 +27,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..observer import AdaptiveObserver
 from ..scenario import OBSERVER
-from .common import (DATA_QOS, DIAG_QOS, PUB_QOS, JOINT, TOPICS, ParamBinding, SampleClock,
+from .common import (DATA_QOS, DIAG_QOS, JOINT, PUB_QOS, TOPICS, HopLatency, ParamBinding,
+                     SampleClock,
                      diag_status, finite, joint_sample, run_node, set_point, trajectory_msg)
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
@@ -51,6 +52,7 @@ class ObserverNode(Node):
         self.pending = {}                # encoder samples waiting for a voltage
         self.last_idx = None
         self.cache = None
+        self.hop = HopLatency()              # /mount/encoder publish -> take
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
                           voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0)
         self.pub_state = self.create_publisher(JointTrajectory, TOPICS['observer_state'],
@@ -122,7 +124,8 @@ class ObserverNode(Node):
         if self.pending:
             self._process()
 
-    def _on_encoder(self, msg):
+    def _on_encoder(self, msg, info):
+        self.hop.add(info)
         sample = joint_sample(msg)
         if sample is None:
             self.stats['rejected_invalid'] += 1
@@ -204,6 +207,7 @@ class ObserverNode(Node):
         values['loop_rate_hz'] = (n - last_n) / (now - last_t) if now > last_t else 0.0
         self._rate_mark = (n, now)
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
+        values.update(self.hop.summary('hop_encoder'))
         values['theta_hat'] = ' '.join(f'{v:.6g}' for v in self.obs.theta)
         level = DiagnosticStatus.OK
         msg = 'estimating' if self.last_idx is not None else 'waiting for the encoder'

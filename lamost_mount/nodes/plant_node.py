@@ -34,7 +34,8 @@ from ..scenario import PLANT
 from ..units import arcsec_to_rad
 from ..wind import make_rng
 from .common import (CLOCK_QOS, DATA_QOS, PUB_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding,
-                     SampleClock, diag_status, finite, run_node, set_point, trajectory_msg)
+                     HopLatency, SampleClock, diag_status, finite, run_node, set_point,
+                     trajectory_msg)
 
 WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
 
@@ -66,6 +67,7 @@ class PlantNode(Node):
         self._published = -1                 # realtime: newest sample published
         self._pub_ns = {}                    # sample -> monotonic ns of its encoder publish
         self._latency_us = []                # encoder publish -> command arrival, per sample
+        self.hop = HopLatency()              # /mount/drive_voltage publish -> take
         self._received = set()
         self._wall_start = None
         self._wall_end = None
@@ -168,7 +170,8 @@ class PlantNode(Node):
         self.pub_app.publish(m)
 
     # ------------------------------------------------------------------ commands
-    def _on_command(self, msg):
+    def _on_command(self, msg, info):
+        self.hop.add(info)
         u = msg.vector.x
         if not finite(u):
             self.stats['rejected_nonfinite'] += 1
@@ -293,6 +296,7 @@ class PlantNode(Node):
             values['loop_latency_median_us'] = lat[len(lat) // 2]
             values['loop_latency_p99_us'] = lat[min(len(lat) - 1, int(0.99 * len(lat)))]
             values['loop_latency_max_us'] = lat[-1]
+        values.update(self.hop.summary('hop_command'))
         level = DiagnosticStatus.OK
         msg = 'finished' if self.finished else ('running' if self.started else
                                                  'waiting for observer and controller')

@@ -84,8 +84,11 @@ class RecorderNode(Node):
         return self._truth_count
 
     def plant_status(self):
+        return self.status('plant')
+
+    def status(self, node):
         with self.lock:
-            return dict(self.diagnostics.get('lamost_mount/plant', {}))
+            return dict(self.diagnostics.get(f'lamost_mount/{node}', {}))
 
     def series(self):
         """{key: {sample index: value}} of everything recorded so far."""
