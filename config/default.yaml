@@ -55,6 +55,12 @@ plant:
     structural_mode_fraction: 0.3
     # damping ratio of the structural mode; a finite number in [0.0, 1.0]
     structural_mode_damping: 0.02
+    # drive slew-rate limit |du/dt| (0: off); applied after clamping [V/s]; a finite number in [0.0, 1000000000.0]
+    voltage_rate_limit: 0.0
+    # realtime: with no valid command for this many samples the drive goes to its safe state (0 V) until commands return [samples]; an integer in [1, 100000]
+    command_timeout_periods: 20
+    # a command beyond factor * voltage_limit is refused as absurd (below it is clamped); a finite number in [1.0, 1000000.0]
+    absurd_command_factor: 10.0
     # /clock is published every clock_every samples [samples]; an integer in [1, 100000]
     clock_every: 1
     # load position at t = 0 [arcsec]; a finite number in [-1300000.0, 1300000.0]

@@ -100,6 +100,9 @@ def _preset(cls, tuning):
 
 
 def _sat(x, lim):
+    """x limited to +-lim; NaN (overflowing inputs: inf - inf) gives 0, never NaN."""
+    if x != x:
+        return 0.0
     return lim if x > lim else (-lim if x < -lim else x)
 
 

@@ -22,10 +22,18 @@ def _sign(x):
     return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
 
+def _root6(s, s1):
+    """(|s'|^3 + |s|^2)^(1/6) without overflow for huge arguments."""
+    try:
+        return (abs(s1) ** 3 + s * s) ** (1.0 / 6.0)
+    except OverflowError:
+        return max(abs(s1) ** 0.5, abs(s) ** (1.0 / 3.0))   # the dominant term
+
+
 def levant3(s, s1, s2, beta1=1.0, beta2=2.0):
     """Switching function of Eq. 12 (its sign is -u/a)."""
     inner = s1 + beta1 * abs(s) ** (2.0 / 3.0) * _sign(s)
-    return s2 + beta2 * (abs(s1) ** 3 + s * s) ** (1.0 / 6.0) * _sign(inner)
+    return s2 + beta2 * _root6(s, s1) * _sign(inner)
 
 
 def levant3_control(s, s1, s2, a, beta1=1.0, beta2=2.0):
@@ -40,7 +48,10 @@ def quasi_continuous3_control(s, s1, s2, a):
         return -a * _sign(s2)
     num = s2 + 2.0 * m ** -0.5 * (s1 + abs(s) ** (2.0 / 3.0) * _sign(s))
     den = abs(s2) + 2.0 * m ** 0.5
-    return -a * num / den
+    u = -a * num / den
+    if not math.isfinite(u):          # inf/inf for overflowing inputs: the sign is known
+        u = -a * _sign(num)
+    return max(-a, min(a, u))
 
 
 class HOSMController:

@@ -49,7 +49,7 @@ class MountPlant:
     def __init__(self, J_load, gear_ratio, J_motor, Kt, Ke, R, L, voltage_limit,
                  friction=None, wind=None, cogging_amplitude=0.0, cogging_periods=36,
                  substeps=10, theta0=0.0, mode_hz=0.0, mode_fraction=0.3,
-                 mode_damping=0.02):
+                 mode_damping=0.02, voltage_rate_limit=0.0):
         for name, val in (('J_load', J_load), ('gear_ratio', gear_ratio), ('Kt', Kt),
                           ('Ke', Ke), ('R', R), ('L', L), ('voltage_limit', voltage_limit)):
             if not (math.isfinite(val) and val > 0):
@@ -72,6 +72,7 @@ class MountPlant:
         self.J_eq = J_load / self.N ** 2 + J_motor
         self.Kt, self.Ke, self.R, self.L = float(Kt), float(Ke), float(R), float(L)
         self.voltage_limit = float(voltage_limit)
+        self.rate_limit = float(voltage_rate_limit)        # V/s, 0 = off
         self.friction = friction
         self.wind = wind
         self.cog_amp = float(cogging_amplitude)
@@ -101,7 +102,8 @@ class MountPlant:
                    cogging_periods=sc.cogging_periods, substeps=sc.substeps,
                    theta0=arcsec_to_rad(sc.initial_position_arcsec),
                    mode_hz=sc.structural_mode_hz, mode_fraction=sc.structural_mode_fraction,
-                   mode_damping=sc.structural_mode_damping)
+                   mode_damping=sc.structural_mode_damping,
+                   voltage_rate_limit=sc.voltage_rate_limit)
 
     # ------------------------------------------------------------------
     def _deriv(self, theta, omega, T, z, u, t_wind, extra=0.0):
@@ -152,10 +154,13 @@ class MountPlant:
         return u
 
     def step(self, u, dt):
-        """Apply voltage u [V] (clamped) for dt [s]; return the applied voltage."""
+        """Apply voltage u [V] (clamped, slew-limited) for dt [s]; return it."""
         u = self.clamp(u)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f'plant: dt must be finite and > 0, got {dt!r}')
+        if self.rate_limit > 0:
+            du = self.rate_limit * dt
+            u = min(self.u + du, max(self.u - du, u))
         self.u = u
         tw = self.wind.torque(self.t) if self.wind is not None else 0.0
         h = dt / self.substeps

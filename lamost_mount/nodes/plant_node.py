@@ -61,9 +61,10 @@ class PlantNode(Node):
         self.pending = deque([0.0] * sc.command_delay_steps)
         self.u_next = 0.0                    # applied over [t_k, t_k+1) when known early
         self.stats = dict(commands=0, rejected_nonfinite=0, rejected_stale=0,
-                          rejected_future=0, late_commands=0, missed_commands=0,
+                          rejected_future=0, rejected_absurd=0, late_commands=0, safe_state_entries=0, missed_commands=0,
                           resent=0, late_ticks=0)
         self._latest = None                  # realtime: (index, volts)
+        self.safe_state = False              # realtime watchdog tripped
         self._published = -1                 # realtime: newest sample published
         self._pub_ns = {}                    # sample -> monotonic ns of its encoder publish
         self._latency_us = []                # encoder publish -> command arrival, per sample
@@ -176,6 +177,9 @@ class PlantNode(Node):
         if not finite(u):
             self.stats['rejected_nonfinite'] += 1
             return
+        if abs(u) > self.sc.absurd_command_factor * self.sc.voltage_limit:
+            self.stats['rejected_absurd'] += 1
+            return
         idx = self.sclock.index(msg.header.stamp) - self.lead     # sample it answers
         self.stats['commands'] += 1
         if self.realtime:
@@ -250,7 +254,14 @@ class PlantNode(Node):
             latest = self._latest
             if k > 0 and (latest is None or latest[0] < k - 1):
                 self.stats['late_commands'] += 1
-            u = self.plant.clamp(latest[1]) if latest is not None else 0.0
+            # watchdog: no valid command for command_timeout_periods -> safe state
+            stale = latest is None or k - 1 - latest[0] >= self.sc.command_timeout_periods
+            if stale and latest is not None and not self.safe_state:
+                self.stats['safe_state_entries'] += 1
+                self.get_logger().warn(f'no command for {self.sc.command_timeout_periods} '
+                                       'samples: safe state (0 V)')
+            self.safe_state = stale and latest is not None
+            u = 0.0 if stale else self.plant.clamp(latest[1])
             # the applied voltage first: the observer's prediction needs it
             self._publish_applied(k, u)
             tr = self.plant.truth()
@@ -287,7 +298,8 @@ class PlantNode(Node):
         values = dict(mode=self.sc.mode, sample=self.k, sim_time_s=self.k * self.sclock.ts,
                       started=self.started, finished=self.finished,
                       achieved_rate_hz=self.achieved_rate(), rate_hz=self.sc.rate_hz,
-                      voltage_clamped=self.plant.clamped,
+                      voltage_clamped=self.plant.clamped, safe_state=self.safe_state,
+                      applied_voltage=self.plant.u,
                       wall_time_s=((self._wall_end or time.monotonic()) - self._wall_start)
                       if self._wall_start else 0.0)
         values.update(self.stats)
@@ -300,7 +312,11 @@ class PlantNode(Node):
         level = DiagnosticStatus.OK
         msg = 'finished' if self.finished else ('running' if self.started else
                                                  'waiting for observer and controller')
-        if self.stats['rejected_nonfinite'] or self.stats['rejected_future']:
+        if self.safe_state:
+            level = DiagnosticStatus.ERROR
+            msg += '; SAFE STATE: no valid command, drive at 0 V'
+        elif (self.stats['rejected_nonfinite'] or self.stats['rejected_future']
+                or self.stats['rejected_absurd']):
             level = DiagnosticStatus.WARN
             msg += '; invalid commands refused'
         arr = DiagnosticArray()

@@ -1,0 +1,105 @@
+"""Fail-safe behaviour of the real nodes: hostile commands, a dead controller."""
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from geometry_msgs.msg import Vector3Stamped
+
+from conftest import node_processes, ros_env
+from lamost_mount.launch import node_command
+from lamost_mount.nodes.common import PUB_QOS, RECORD_QOS, TOPICS, SampleClock
+from lamost_mount.scenario import Scenario
+from test_graph import assert_no_node_left, start_graph
+
+
+def diag_values(probe, node):
+    """Latest /diagnostics values of a node, collected by spinning the probe."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    got = {}
+
+    def cb(msg):
+        for st in msg.status:
+            if st.name == f'lamost_mount/{node}':
+                got.update({kv.key: kv.value for kv in st.values})
+    sub = probe.node.create_subscription(DiagnosticArray, TOPICS['diagnostics'], cb, 10)
+    probe.wait_for(lambda: bool(got), 5.0, f'{node} diagnostics')
+    probe.node.destroy_subscription(sub)
+    return got
+
+
+def collect_applied(probe):
+    seen = []
+    sub = probe.node.create_subscription(
+        Vector3Stamped, TOPICS['applied_voltage'],
+        lambda m: seen.append((time.monotonic(), m.vector.x)), RECORD_QOS)
+    return seen, sub
+
+
+def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
+    sc = Scenario(mode='realtime', rate_hz=250.0, duration_s=60.0, settle_s=1.0)
+    graph = start_graph(tmp_path, domain, sc)
+    try:
+        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['drive_voltage']) == 1,
+                       20.0, 'controller')
+        seen, _ = collect_applied(probe)
+        probe.wait_for(lambda: len(seen) > 50, 20.0, 'the loop running')
+        pub = probe.node.create_publisher(Vector3Stamped, TOPICS['drive_voltage'], PUB_QOS)
+        clock = SampleClock(sc.rate_hz)
+        msg = Vector3Stamped()
+        k_now = int(round(len(seen)))
+        for i in range(400):
+            msg.vector.x = (math.nan, math.inf, -math.inf, 1e6, -1e9, 47.0)[i % 6]
+            # stamps: far past, far future, and the present (racing the controller)
+            k = (0, 10 ** 7, k_now + i // 4)[i % 3]
+            clock.to_msg(k, msg.header.stamp)
+            pub.publish(msg)
+            probe.spin_for(0.002)
+        probe.spin_for(1.0)
+        values = [u for _, u in seen]
+        assert all(math.isfinite(u) and abs(u) <= sc.voltage_limit for u in values)
+        d = diag_values(probe, 'plant')
+        assert int(d['rejected_nonfinite']) > 0 and int(d['rejected_absurd']) > 0
+        assert int(d['rejected_future']) + int(d['rejected_stale']) > 0
+        assert d['safe_state'] == 'False'
+    finally:
+        codes = graph.stop()
+    assert codes['plant'] == 0
+    assert_no_node_left(domain)
+
+
+def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
+        tmp_path, domain, probe):
+    sc = Scenario(mode='realtime', rate_hz=250.0, duration_s=60.0, settle_s=1.0,
+                  command_timeout_periods=5)
+    graph = start_graph(tmp_path, domain, sc)
+    extra = None
+    try:
+        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['drive_voltage']) == 1,
+                       20.0, 'controller')
+        seen, _ = collect_applied(probe)
+        probe.wait_for(lambda: len(seen) > 250, 20.0, 'one second of the loop')
+        assert any(u != 0.0 for _, u in seen[-50:])          # it is driving
+        graph.procs['controller'].send_signal(signal.SIGKILL)
+        t_kill = time.monotonic()
+        probe.spin_for(1.0)
+        after = [u for t, u in seen if t > t_kill + 0.2]     # 5 periods = 20 ms, + slack
+        assert after and all(u == 0.0 for u in after)
+        assert diag_values(probe, 'plant')['safe_state'] == 'True'
+        # restart the controller: commands return, the drive leaves its safe state
+        extra = subprocess.Popen(node_command('controller', str(tmp_path / 'params.yaml')),
+                                 env=ros_env(domain), stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL)
+        t_restart = time.monotonic()
+        probe.wait_for(lambda: any(u != 0.0 for t, u in seen if t > t_restart), 20.0,
+                       'commands after the restart')
+        probe.spin_for(1.5)
+        assert diag_values(probe, 'plant')['safe_state'] == 'False'
+    finally:
+        if extra is not None:
+            extra.send_signal(signal.SIGINT)
+            extra.wait(timeout=20)
+        graph.stop()
+    assert_no_node_left(domain)
