@@ -62,12 +62,6 @@ import math
 
 import numpy as np
 
-from .encoder import Encoder
-from .observer import AdaptiveObserver
-from .plant import MountPlant
-from .reference import make_reference
-from .units import arcsec_to_rad, rad_to_arcsec
-from .wind import make_rng
 
 
 def _check_finite(where, ref_derivs, position, velocity, acceleration):

@@ -10,7 +10,6 @@ children also get SIGTERM if the launcher itself dies) and prints the metrics.
 Usage: ``lamost-mount-launch --mode lockstep --reference sine --duration 20``
 (also ``python -m lamost_mount.launch``).
 """
-import argparse
 import ctypes
 import json
 import os

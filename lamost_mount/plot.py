@@ -9,7 +9,6 @@ tracking and error - (a)/(b) panels as in the paper, for the sine (Figs. 3a,
 4a, 5, 6) and slope (Figs. 3b, 4b, 7, 8) references. Headless (Agg backend).
 Also reachable as ``lamost-mount-sim --plot DIR``.
 """
-import argparse
 import os
 import sys
 

@@ -1,14 +1,12 @@
 """Fail-safe behaviour of the real nodes: hostile commands, a dead controller."""
 import math
-import os
 import signal
 import subprocess
-import sys
 import time
 
 from geometry_msgs.msg import Vector3Stamped
 
-from conftest import node_processes, ros_env
+from conftest import ros_env
 from lamost_mount.launch import node_command
 from lamost_mount.nodes.common import PUB_QOS, RECORD_QOS, TOPICS, SampleClock
 from lamost_mount.scenario import Scenario
