@@ -48,9 +48,9 @@ def test_topics_exist_with_types_and_realtime_rate(tmp_path, domain, probe):
                        'encoder publisher')
         probe.spin_for(1.0)
         rates = measure_rates(probe.node, probe.executor,
-                              [(TOPICS['encoder'], TOPIC_TYPES['encoder'])], 3.0)
+                              [(TOPICS['encoder'], TOPIC_TYPES['encoder'])], 5.0)
         r = rates[TOPICS['encoder']]
-        assert r is not None and r['window'] > 2000
+        assert r is not None and r['window'] > 4000
         assert abs(r['rate_hz'] - sc.rate_hz) <= 0.02 * sc.rate_hz, r
         # the CLI shows the same, as `ros2 topic list -t` + `ros2 topic hz` would
         cli = subprocess.run([sys.executable, '-m', 'lamost_mount.topics', '--domain-id',
