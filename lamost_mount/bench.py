@@ -13,6 +13,11 @@
    structural mode.
 2. Graph check: the 1 kHz default scenario through the ROS graph, lockstep and
    realtime, against the offline number.
+3. Loop timing: lockstep simulated-seconds per wall-second, realtime late and
+   missed commands at 500 Hz / 1 kHz / 2 kHz, end-to-end loop latency (encoder
+   publish -> command at the plant) and per-hop topic latency (DDS source ->
+   received, per input) as median / p99 / max, CPU per node; the same at 1 kHz
+   with the three nodes in one process (--container).
 Writes bench/results.json and bench/results.md (--out) and shows progress.
 """
 import argparse
@@ -129,6 +134,22 @@ def markdown(results):
         a = row['agg']
         lines.append(f"| {row['case']} | {row['reference']} | {fmt(a, 'rms')} | "
                      f"{fmt(a, 'max')} | {fmt(a, 'dnrmse', 2)} |")
+    if results.get('timing'):
+        lines += ['', '**loop timing** (default controller, sine; latency in ms, median / p99 / '
+                  'max; hops = DDS source → received, median / p99)', '',
+                  '| run | sim-s / wall-s | late | missed | loop latency | hop encoder | '
+                  'hop state | hop command | CPU % |', '|---|---|---|---|---|---|---|---|---|']
+        for g in results['timing']:
+            hop = g['hops']
+
+            def h(name):
+                v = hop.get(name, {})
+                return f"{v.get('median', float('nan')) / 1e3:.2f} / {v.get('p99', float('nan')) / 1e3:.2f}"
+            cpu = ', '.join(f'{k} {v:.0f}' for k, v in sorted(g['cpu'].items()))
+            lines.append(f"| {g['run']} | {g['speed']:.2f} | {g['late_pct']:.1f} % | "
+                         f"{g['missed_pct']:.1f} % | {g['lat'][0] / 1e3:.2f} / "
+                         f"{g['lat'][1] / 1e3:.2f} / {g['lat'][2] / 1e3:.1f} | {h('encoder')} | "
+                         f"{h('state')} | {h('command')} | {cpu} |")
     if results.get('graph'):
         lines += ['', '**graph check** (default scenario, sine, 1 kHz, seed 1)', '',
                   '| run | RMS ″ | max ″ | sim-s / wall-s | late | missed |',
@@ -139,12 +160,39 @@ def markdown(results):
     return '\n'.join(lines) + '\n'
 
 
+def _timing_row(label, m):
+    n = max(1, int(round(m['sim_time_s'] * m['rate_hz'])))
+    return {'run': label, 'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
+            'late_pct': 100.0 * m['late_commands'] / n,
+            'missed_pct': 100.0 * m['missed_commands'] / n,
+            'lat': (m['loop_latency_median_us'], m['loop_latency_p99_us'],
+                    m['loop_latency_max_us']),
+            'hops': m['hop_latency_us'], 'cpu': m['cpu_percent'],
+            'rms': m.get('position_error_rms_arcsec', float('nan'))}
+
+
+def timing(duration, settle):
+    """Part 3: lockstep and realtime runs of the graph at 500 / 1000 / 2000 Hz."""
+    from .launch import run_graph
+    rows = []
+    for rate, container in ((500.0, False), (1000.0, False), (2000.0, False),
+                            (1000.0, True)):
+        sc = Scenario(rate_hz=rate, duration_s=duration, settle_s=settle)
+        tag = f'{rate:.0f} Hz' + (' container' if container else '')
+        for label, over in (('lockstep', {}), ('realtime', {'mode': 'realtime'})):
+            print(f'  timing: {label} {tag}', file=sys.stderr, flush=True)
+            m = run_graph(sc.replace(**over), progress=False, container=container)
+            rows.append(_timing_row(f'{label} {tag}', m))
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog='lamost-mount-bench', description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true', help='the few-minutes setting')
     ap.add_argument('--seeds', type=int, help='seeds per cell (quick 2, full 3)')
     ap.add_argument('--out', default='bench', help='output folder (default: bench)')
-    ap.add_argument('--no-graph', action='store_true', help='skip the ROS graph check')
+    ap.add_argument('--no-graph', action='store_true',
+                    help='skip the ROS graph check and the loop timing')
     args = ap.parse_args(argv)
     quick = args.quick
     duration, settle = (6.0, 2.0) if quick else (20.0, 5.0)
@@ -197,6 +245,7 @@ def main(argv=None):
                 'max': m.get('position_error_max_arcsec', float('nan')),
                 'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
                 'late': m['late_commands'], 'missed': m['missed_commands']})
+        results['timing'] = timing(duration if quick else 10.0, settle)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, 'results.json'), 'w', encoding='utf-8') as fh:
         json.dump(results, fh, indent=1, sort_keys=True)
