@@ -131,7 +131,7 @@ controller:
     tracking_rate_arcsec_s: 15.041
     # tracking ramp offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
     tracking_offset_arcsec: 0.0
-    # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; offline only), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder; offline only), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see baselines.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'
+    # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see baselines.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'
     controller: 'hosm'
     # gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' (grid optimum, < 10 deg); one of 'robust', 'aggressive'
     baseline_tuning: 'robust'

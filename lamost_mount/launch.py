@@ -171,15 +171,22 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         t_discovered = time.monotonic() - wall0
         last_print = 0.0
         finished_at = None
+        last_count = -1
         while True:
             time.sleep(0.05)
             status = recorder.plant_status()
             if finished_at is None and status.get('finished') == 'True':
                 finished_at = time.monotonic()
-            # done: the plant finished and every sample arrived (or 3 s passed)
-            if finished_at is not None and (recorder.truth_samples() >= n_steps
-                                            or time.monotonic() - finished_at > 3.0):
-                break
+            # done: the plant finished and every sample arrived, or the recorder
+            # made no progress for 3 s (samples lost: reported as samples_missing)
+            if finished_at is not None:
+                count = recorder.truth_samples()
+                if count >= n_steps:
+                    break
+                if count != last_count:
+                    last_count, finished_at = count, time.monotonic()
+                elif time.monotonic() - finished_at > 3.0:
+                    break
             dead = graph.dead()
             if dead:
                 failure = f'node(s) exited during the run: {dead}'

@@ -237,8 +237,8 @@ PARAMS = (
        lo=-1.3e6, hi=1.3e6),
     _p('controller', CONTROLLER, 'hosm',
        "'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true "
-       "acceleration: the observer's upper bound; offline only), 'hosm_levant' (HOSM fed by "
-       "Levant's differentiator on the encoder; offline only), 'pip' (PI-P cascade), 'pid', "
+       "acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' "
+       "(HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', "
        "'smc' (boundary-layer sliding mode); see baselines.py",
        choices=('hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc')),
     _p('baseline_tuning', CONTROLLER, 'robust',

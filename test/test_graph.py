@@ -234,3 +234,14 @@ def test_container_mode_reproduces_offline(domain):
     assert m['processes'] == 'container' and m['exit_codes'] == {'container': 0}
     assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
     assert_no_node_left(domain)
+
+
+@pytest.mark.parametrize('controller', ['pid', 'hosm_levant', 'hosm_true_accel'])
+def test_baselines_in_the_graph_reproduce_offline(domain, controller):
+    """Every comparison row also runs as the controller node, bit for bit."""
+    sc = Scenario(duration_s=1.5, settle_s=0.5, controller=controller)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    off, _ = simulate(sc)
+    assert 'failure' not in m, m
+    assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
+    assert m['observer_samples'] == m['samples_recorded']

@@ -70,6 +70,18 @@ PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+#: lockstep subscriptions: nothing may be dropped (a lagging reader, e.g. an
+#: observer off the critical path, must not lose a voltage it waits for).
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+
+
+def sub_qos(sc):
+    """Subscription QoS of the nodes for the scenario's timing mode."""
+    return DATA_QOS if sc.mode == 'realtime' else LOCKSTEP_QOS
+
+
 #: the recorder: reliable, transient local (gets the publishers' history).
 RECORD_QOS = PUB_QOS
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,

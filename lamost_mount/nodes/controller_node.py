@@ -22,14 +22,13 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from ..baselines import make_controller
+from ..baselines import LevantDifferentiator, make_controller
 from ..reference import make_reference
 from ..scenario import CONTROLLER
 from ..units import rad_to_arcsec
-from .common import (DATA_QOS, DIAG_QOS, JOINT, PUB_QOS, TOPICS, HopLatency, ParamBinding,
-                     SampleClock,
-                     diag_status, joint_sample, run_node, set_point, trajectory_msg,
-                     trajectory_sample)
+from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, HopLatency,
+                     joint_sample, ParamBinding, run_node, SampleClock, set_point, sub_qos,
+                     trajectory_msg, trajectory_sample)
 
 RUNTIME = ('baseline_tuning', 'hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
            'sine_amplitude_arcsec', 'sine_offset_arcsec', 'sine_omega',
@@ -51,15 +50,20 @@ class ControllerNode(Node):
             from ..scenario import ConfigError
             raise ConfigError("parameter 'position_source' must be 'observer' with "
                               'delay_compensation (the measurement is a sample old)')
-        if sc.controller in ('hosm_true_accel', 'hosm_levant'):
+        if sc.controller in ('hosm_true_accel', 'hosm_levant') and sc.delay_compensation:
             from ..scenario import ConfigError
-            raise ConfigError(f"parameter 'controller' must be one of 'hosm', 'pip', 'pid', "
-                              f"'smc' in the node graph, got {sc.controller!r} (offline "
-                              'simulator only)')
+            raise ConfigError(f"parameter 'controller' {sc.controller!r} works without "
+                              'delay_compensation only (its inputs are not predicted)')
         self.sclock = SampleClock(sc.rate_hz)
         self.ctrl = make_controller(sc)
         self.ref = make_reference(sc)
         self.measured = sc.position_source == 'measured'
+        # study rows: HOSM fed Levant's differentiator on the encoder (no observer), or
+        # fed the true acceleration from /mount/truth (the observer's upper bound)
+        self.levant = (LevantDifferentiator.from_scenario(sc)
+                       if sc.controller == 'hosm_levant' else None)
+        self.true_accel = sc.controller == 'hosm_true_accel'
+        self.truths = {}
         self.states, self.encs = {}, {}
         self.last_idx = None
         self.cache = None
@@ -73,10 +77,13 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
         self.create_subscription(JointTrajectory, TOPICS['observer_state'], self._on_state,
-                                 DATA_QOS)
-        if self.measured:
+                                 sub_qos(self.sc))
+        if self.measured or self.levant is not None:
             self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder,
-                                     DATA_QOS)
+                                     sub_qos(self.sc))
+        if self.true_accel:
+            self.create_subscription(JointTrajectory, TOPICS['truth'], self._on_truth,
+                                     sub_qos(self.sc))
         self._m_cmd = Vector3Stamped()
         self._m_ref = trajectory_msg()
         self._m_cmd.header.frame_id = JOINT
@@ -95,7 +102,8 @@ class ControllerNode(Node):
             self.stats['rejected_stale'] += 1
             return
         if self.last_idx is not None and idx == self.last_idx:
-            if self.cache is not None and table is self.states:
+            trigger = self.encs if self.levant is not None else self.states
+            if self.cache is not None and table is trigger:
                 self.stats['duplicates'] += 1
                 self._publish(*self.cache)
             return
@@ -112,6 +120,13 @@ class ControllerNode(Node):
             return
         self._store(self.states, self.sclock.index(msg.header.stamp), sample)
 
+    def _on_truth(self, msg):
+        sample = trajectory_sample(msg)
+        if sample is None:
+            self.stats['rejected_invalid'] += 1
+            return
+        self._store(self.truths, self.sclock.index(msg.header.stamp), sample[2])
+
     def _on_encoder(self, msg):
         sample = joint_sample(msg)
         if sample is None:
@@ -121,17 +136,27 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ control
     def _try(self, idx):
-        if idx not in self.states:
-            return
-        if self.measured and idx not in self.encs:
-            return
-        pos, vel, acc, _ = self.states.pop(idx)
-        if self.measured:
-            pos = self.encs.pop(idx)
         ref = self.ref.derivatives(idx * self.sclock.ts)
+        if self.levant is not None:
+            if idx not in self.encs:
+                return
+            z0, z1, z2 = self.levant.update(self.encs.pop(idx) - ref[0])
+            pos, vel, acc = ref[0] + z0, ref[1] + z1, ref[2] + z2
+        else:
+            if idx not in self.states:
+                return
+            if self.measured and idx not in self.encs:
+                return
+            if self.true_accel and idx not in self.truths:
+                return
+            pos, vel, acc, _ = self.states.pop(idx)
+            if self.measured:
+                pos = self.encs.pop(idx)
+            if self.true_accel:
+                acc = self.truths.pop(idx)
         u = self.ctrl.compute(ref, pos, vel, acc)
         self.last_idx = idx
-        for table in (self.states, self.encs):
+        for table in (self.states, self.encs, self.truths):
             for key in [k for k in table if k < idx]:
                 del table[key]
         self.stats['commands'] += 1

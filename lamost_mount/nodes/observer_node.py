@@ -27,9 +27,9 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..observer import AdaptiveObserver
 from ..scenario import OBSERVER
-from .common import (DATA_QOS, DIAG_QOS, JOINT, PUB_QOS, TOPICS, HopLatency, ParamBinding,
-                     SampleClock,
-                     diag_status, finite, joint_sample, run_node, set_point, trajectory_msg)
+from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, finite, HopLatency,
+                     joint_sample, ParamBinding, run_node, SampleClock, set_point, sub_qos,
+                     trajectory_msg)
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
 KEEP = 200          # applied voltages kept (samples)
@@ -64,7 +64,7 @@ class ObserverNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
         self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
-                                 self._on_applied, DATA_QOS)
+                                 self._on_applied, sub_qos(self.sc))
         if not self.realtime:
             # lockstep: the voltage over [t_j, t_j+1) is clamp(command of sample
             # j - command_delay_steps); taking it from the command (which reaches
@@ -75,8 +75,8 @@ class ObserverNode(Node):
             for j in range(sc.command_delay_steps):
                 self.applied[j] = 0.0
             self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],
-                                     self._on_command, DATA_QOS)
-        self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder, DATA_QOS)
+                                     self._on_command, sub_qos(self.sc))
+        self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder, sub_qos(self.sc))
         self._m_state = trajectory_msg()
         self._m_acc = AccelStamped()
         self._m_dist = WrenchStamped()
@@ -118,8 +118,10 @@ class ObserverNode(Node):
 
     def _store_voltage(self, idx, u):
         self.applied[idx] = u
-        if len(self.applied) > KEEP:
-            for key in sorted(self.applied)[:len(self.applied) - KEEP]:
+        if len(self.applied) > KEEP and self.last_idx is not None:
+            # drop only what is behind the processed sample: a lagging observer in
+            # lockstep must still find every voltage it has to wait for
+            for key in [j for j in self.applied if j < self.last_idx - 1]:
                 del self.applied[key]
         if self.pending:
             self._process()

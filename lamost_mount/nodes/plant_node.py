@@ -33,8 +33,8 @@ from ..plant import MountPlant
 from ..scenario import PLANT
 from ..units import arcsec_to_rad
 from ..wind import make_rng
-from .common import (CLOCK_QOS, DATA_QOS, PUB_QOS, DIAG_QOS, JOINT, TOPICS, ParamBinding,
-                     HopLatency, SampleClock, diag_status, finite, run_node, set_point,
+from .common import (CLOCK_QOS, DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, finite,
+                     HopLatency, ParamBinding, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg)
 
 WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
@@ -82,7 +82,7 @@ class PlantNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
         self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'], self._on_command,
-                                 DATA_QOS)
+                                 sub_qos(self.sc))
         # reusable messages (rclpy serialises on publish)
         self._m_enc = JointState(name=[JOINT])
         self._m_truth = trajectory_msg()

@@ -105,17 +105,23 @@ class RecorderNode(Node):
         """Metrics over the samples present on every recorded topic."""
         s = self.series()
         common = set(s['truth'])
-        for table in s.values():
-            common &= set(table)
+        for key, table in s.items():
+            if key != 'observer_state':
+                common &= set(table)
         idx = np.array(sorted(common), dtype=int)
         if idx.size == 0:
             raise RuntimeError('no complete sample recorded')
-        col = {k: np.array([s[k][i] for i in idx]) for k in s}
+        # the observer may lag behind a controller that does not use it (hosm_levant):
+        # then its metrics are NaN over the samples it did not publish
+        nan4 = (float('nan'),) * 4
+        col = {k: np.array([s[k].get(i, nan4) if k == 'observer_state' else s[k][i]
+                            for i in idx]) for k in s}
         t = idx * self.sclock.ts
         truth, ref, est = col['truth'], col['reference'], col['observer_state']
         m = compute_metrics(t, truth[:, 0] - ref[:, 0], truth[:, 2], est[:, 2], truth[:, 1],
                             est[:, 1], col['applied_voltage'][:, 0], settle_s)
         m['samples_recorded'] = int(idx.size)
+        m['observer_samples'] = int(sum(1 for i in idx if i in s['observer_state']))
         col['t'] = t
         if n_expected is not None:
             m['samples_missing'] = int(max(0, n_expected - len(s['truth'])))
