@@ -93,6 +93,13 @@ def _preset(cls, tuning):
     raise ValueError(f"tuning must be 'robust' or 'aggressive', got {tuning!r}")
 
 
+def _model_based(cls, sc, tuning, gains):
+    """A model-based baseline of scenario sc: preset gains, overridden by ``gains``."""
+    g = dict(_preset(cls, tuning))
+    g.update(gains)
+    return cls(sc.ts, voltage_limit=sc.voltage_limit, model=MotorModel.from_scenario(sc), **g)
+
+
 def _sat(x, lim):
     """x limited to +-lim; NaN (overflowing inputs: inf - inf) gives 0, never NaN."""
     if x != x:
@@ -228,10 +235,7 @@ class PID:
 
     @classmethod
     def from_scenario(cls, sc, tuning='robust', **gains):
-        g = dict(_preset(cls, tuning))
-        g.update(gains)
-        return cls(sc.ts, voltage_limit=sc.voltage_limit, model=MotorModel.from_scenario(sc),
-                   **g)
+        return _model_based(cls, sc, tuning, gains)
 
     def reset(self):
         self.integral = 0.0
@@ -297,10 +301,7 @@ class BoundaryLayerSMC:
 
     @classmethod
     def from_scenario(cls, sc, tuning='robust', **gains):
-        g = dict(_preset(cls, tuning))
-        g.update(gains)
-        return cls(sc.ts, voltage_limit=sc.voltage_limit, model=MotorModel.from_scenario(sc),
-                   **g)
+        return _model_based(cls, sc, tuning, gains)
 
     def reset(self):
         self.T_hat = 0.0          # modelled motor torque at the current sample [N*m]
