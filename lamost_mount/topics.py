@@ -5,6 +5,9 @@ ros2cli. Rates are computed as ros2topic's hz does: from the receipt times of
 the messages in the window, rate = 1 / mean(period), with min, max and standard
 deviation of the periods.
 
+Discovery is localhost-only unless ROS_AUTOMATIC_DISCOVERY_RANGE is set, as
+for the graphs the launcher starts.
+
 Usage: ``lamost-mount-topics --domain-id 42 --hz 3``
 """
 import argparse
@@ -76,7 +79,8 @@ def measure_rates(node, executor, topics, seconds):
 def main(argv=None):
     ap = argparse.ArgumentParser(prog='lamost-mount-topics', description=__doc__.split('\n')[0])
     ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID to inspect')
-    ap.add_argument('--wait', type=float, default=2.0, help='discovery time [s]')
+    ap.add_argument('--wait', type=float, default=2.0,
+                    help='discovery time [s]; then until the graph is stable for 1 s')
     ap.add_argument('--hz', type=float, default=0.0, metavar='S',
                     help='also measure each topic rate over S seconds')
     ap.add_argument('--all', action='store_true', help='include /rosout, /parameter_events')
@@ -84,6 +88,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    # the launcher's graphs discover on localhost only; look where they are
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -92,9 +98,18 @@ def main(argv=None):
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     try:
-        end = time.monotonic() + args.wait
-        while time.monotonic() < end:
+        # discovery: at least --wait seconds, then until the graph is stable for 1 s
+        start = time.monotonic()
+        seen, stable_since = None, start
+        while True:
             ex.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            current = sorted(node.get_topic_names_and_types())
+            if current != seen:
+                seen, stable_since = current, now
+            if now - start >= args.wait and (now - stable_since >= 1.0
+                                             or now - start >= args.wait + 10.0):
+                break
         topics = list_topics(node, args.all)
         rates = {}
         if args.hz > 0:

@@ -6,6 +6,9 @@ import time
 
 import pytest
 
+# the test process's own probes discover like the nodes under test: localhost only
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
 _used = set()
 
 
