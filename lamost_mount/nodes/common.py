@@ -22,6 +22,7 @@ rclpy here, so the controller waits for one message, not two.
 import math
 import signal
 import sys
+import time
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
@@ -242,6 +243,19 @@ class HopLatency:
         return {f'{prefix}_median_us': lat[len(lat) // 2],
                 f'{prefix}_p99_us': lat[min(len(lat) - 1, int(0.99 * len(lat)))],
                 f'{prefix}_max_us': lat[-1]}
+
+
+class RateMeter:
+    """Events per wall second between two calls of :meth:`rate` (loop rate)."""
+
+    def __init__(self):
+        self._mark = None
+
+    def rate(self, count):
+        now = time.monotonic()
+        last_n, last_t = self._mark if self._mark is not None else (count, now)
+        self._mark = (count, now)
+        return (count - last_n) / (now - last_t) if now > last_t else 0.0
 
 
 # ----------------------------------------------------------------------- diagnostics

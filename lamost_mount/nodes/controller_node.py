@@ -12,7 +12,6 @@ Stale or out-of-order estimates are refused and counted; a repeated estimate
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
 import math
-import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
@@ -27,7 +26,7 @@ from ..reference import make_reference
 from ..scenario import CONTROLLER
 from ..units import rad_to_arcsec
 from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, HopLatency,
-                     joint_sample, ParamBinding, run_node, SampleClock, set_point, sub_qos,
+                     joint_sample, ParamBinding, RateMeter, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg, trajectory_sample)
 
 RUNTIME = ('baseline_tuning', 'hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
@@ -67,6 +66,7 @@ class ControllerNode(Node):
         self.states, self.encs = {}, {}
         self.last_idx = None
         self.cache = None
+        self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/observer/state publish -> take
         self.err_sum2 = 0.0
         self.err_n = 0
@@ -178,11 +178,7 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self):
         values = dict(self.stats)
-        now = time.monotonic()
-        n = self.stats['commands']
-        last_n, last_t = getattr(self, '_rate_mark', (n, now))
-        values['loop_rate_hz'] = (n - last_n) / (now - last_t) if now > last_t else 0.0
-        self._rate_mark = (n, now)
+        values['loop_rate_hz'] = self.rate_meter.rate(self.stats['commands'])
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values['estimated_tracking_error_rms_arcsec'] = (
             rad_to_arcsec(math.sqrt(self.err_sum2 / self.err_n)) if self.err_n else 0.0)

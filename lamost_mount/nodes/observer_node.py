@@ -15,7 +15,6 @@ missing voltage is replaced by the last known one and counted.
 
 Run: ``ros2 run lamost_mount observer --ros-args --params-file config/default.yaml``
 """
-import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
@@ -28,7 +27,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ..observer import AdaptiveObserver
 from ..scenario import OBSERVER
 from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, finite, HopLatency,
-                     joint_sample, ParamBinding, run_node, SampleClock, set_point, sub_qos,
+                     joint_sample, ParamBinding, RateMeter, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg)
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
@@ -52,6 +51,7 @@ class ObserverNode(Node):
         self.pending = {}                # encoder samples waiting for a voltage
         self.last_idx = None
         self.cache = None
+        self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/encoder publish -> take
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
                           voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0)
@@ -156,18 +156,14 @@ class ObserverNode(Node):
         comp = self.sc.delay_compensation
         while self.pending:
             idx = min(self.pending)
-            if self.last_idx is not None:
-                needed = range(self.last_idx, idx)
-                us = [self.applied.get(j) for j in needed]
-                if any(u is None for u in us) and not self.realtime:
-                    return                          # lockstep: wait for the plant
-                if idx - self.last_idx > 1:
-                    self.stats['gaps'] += 1
-            u_now = None
-            if comp:
-                u_now = self.applied.get(idx)
-                if u_now is None and not self.realtime:
+            first = idx if self.last_idx is None else self.last_idx
+            if not self.realtime:                   # lockstep: wait for every voltage
+                needed = range(first, idx + 1 if comp else idx)
+                if any(j not in self.applied for j in needed):
                     return
+            if idx - first > 1:
+                self.stats['gaps'] += 1
+            u_now = self.applied.get(idx) if comp else None
             pos, vel = self.pending.pop(idx)
             if self.last_idx is not None:
                 for j in range(self.last_idx, idx):
@@ -203,11 +199,7 @@ class ObserverNode(Node):
 
     def _publish_diagnostics(self):
         values = dict(self.stats)
-        now = time.monotonic()
-        n = self.stats['samples']
-        last_n, last_t = getattr(self, '_rate_mark', (n, now))
-        values['loop_rate_hz'] = (n - last_n) / (now - last_t) if now > last_t else 0.0
-        self._rate_mark = (n, now)
+        values['loop_rate_hz'] = self.rate_meter.rate(self.stats['samples'])
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values.update(self.hop.summary('hop_encoder'))
         values['theta_hat'] = ' '.join(f'{v:.6g}' for v in self.obs.theta)
