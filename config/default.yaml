@@ -39,6 +39,14 @@
     command_delay_steps: 0
     # observer publishes its one-step prediction (with the voltage already applied over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay; true or false
     delay_compensation: false
+    # fault injection: each command is lost with this probability (the drive holds the last command that arrived); seeded, see link.py; a finite number in [0.0, 0.9]
+    command_drop_probability: 0.0
+    # fault injection: extra transport delay of every command (whole samples in lockstep and offline) [s]; a finite number in [0.0, 1.0]
+    command_extra_delay_s: 0.0
+    # an encoder position beyond +-limit is refused as absurd (azimuth range +-360 deg) [arcsec]; a finite number in (0.0, 1000000000.0]
+    encoder_position_limit_arcsec: 1300000.0
+    # an encoder velocity, or a position jump per sample, beyond this speed is refused as absurd (10 deg/s) [arcsec/s]; a finite number in (0.0, 1000000000.0]
+    encoder_speed_limit_arcsec_s: 36000.0
 plant:
   ros__parameters:
     # RK4 integration sub-steps per sample; an integer in [1, 1000]
@@ -113,6 +121,14 @@ observer:
     process_noise: 3.0
     # use the measured velocity as a second output (weighted by its noise); true or false
     use_velocity: true
+    # fault injection: each encoder sample is lost on its way to the observer with this probability (a step without correction); seeded, see link.py; a finite number in [0.0, 0.9]
+    encoder_drop_probability: 0.0
+    # fault injection: extra transport delay of the encoder samples (corrected late, propagated to the present; whole samples in lockstep and offline) [s]; a finite number in [0.0, 1.0]
+    encoder_extra_delay_s: 0.0
+    # offline simulator fault: the observer is lost from this time (0 with observer_outage_s = 0: none); in the graph kill the node instead [s]; a finite number in [0.0, 1000000.0]
+    observer_outage_start_s: 0.0
+    # offline simulator fault: length of the observer outage; it restarts fresh after [s]; a finite number in [0.0, 1000000.0]
+    observer_outage_s: 0.0
 controller:
   ros__parameters:
     # 'sine' 10"sin t + 10", 'slope' 1"t + 1", 'tracking' constant-rate ramp; one of 'sine', 'slope', 'tracking'
@@ -145,5 +161,11 @@ controller:
     hosm_beta1: 1.0
     # outer coefficient (2 in Eq. 12); a finite number in (0.0, 1000000.0]
     hosm_beta2: 2.0
+    # law while the observer's estimate is stale: 'levant' (HOSM on Levant's differentiator of the encoder), 'pid' (robust PID on the encoder) or 'zero' (0 V); see supervisor.py; one of 'levant', 'pid', 'zero'
+    degraded_law: 'levant'
+    # realtime: no estimate for this many encoder samples -> degraded law (lockstep: the plant's re-send of a sample) [samples]; an integer in [1, 100000]
+    observer_timeout_periods: 5
+    # fresh estimates needed in a row before the nominal law takes over again [samples]; an integer in [1, 1000000]
+    observer_recovery_periods: 500
     # s = theta - k(t) with theta from the 'observer' (filtered) or 'measured' encoder; one of 'observer', 'measured'
     position_source: 'observer'

@@ -167,6 +167,7 @@ class AdaptiveObserver:
         self.Xi = np.zeros((3, self.p))         # filter of Eq. 17, 3 x p
         self._phi = np.zeros(self.p)
         self._xf = np.zeros(3)
+        self._coasted = False
 
     def regressor_vector(self, y_pos, y_vel, v_hat):
         """phi_k of the configured disturbance model."""
@@ -200,11 +201,43 @@ class AdaptiveObserver:
         self.theta = theta
         xf = self.x + self.K @ e + self.IKC @ (self.Xi @ dtheta)
         self._xf = xf
+        self._coasted = False
         self._phi = self.regressor_vector(y_pos, y_vel, xf[1])
         d_hat = float(self._phi @ theta)
         acc = float(self.a1 * (xf[2] - d_hat))
         return Estimate(float(xf[0]), float(xf[1]), acc, float(xf[2]), d_hat,
                         float(e[0]))
+
+    def coast(self):
+        """Sample k without a measurement (lost or late): no correction, no adaptation.
+
+        The filtered state is the prediction (a Kalman filter's update with an
+        infinite measurement variance); :meth:`predict` then propagates the
+        filter Xi with F alone (no output injection happened). Before the first
+        measurement it returns an all-zero estimate (nothing is known yet)."""
+        if self.x is None:
+            return Estimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        xf = self._xf = self.x.copy()
+        self._coasted = True
+        self._phi = self.regressor_vector(xf[0], xf[1], xf[1])
+        d_hat = float(self._phi @ self.theta)
+        return Estimate(float(xf[0]), float(xf[1]), float(self.a1 * (xf[2] - d_hat)),
+                        float(xf[2]), d_hat, 0.0)
+
+    def forecast(self, voltages):
+        """Estimate ``len(voltages)`` samples after the filtered one (state unchanged).
+
+        For a measurement that arrives d samples late: the observer corrects
+        with y_k-d and this propagates the model over the voltages applied over
+        [t_k-d, t_k) (open loop, disturbance held at phi^T theta)."""
+        if self.x is None:
+            return Estimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        d_hat = float(self._phi @ self.theta)
+        xp = self._xf
+        for u in voltages:
+            xp = self.F @ xp + self.G * float(u) + self.H * d_hat
+        return Estimate(float(xp[0]), float(xp[1]), float(self.a1 * (xp[2] - d_hat)),
+                        float(xp[2]), d_hat, 0.0)
 
     def lookahead(self, u):
         """One-step prediction of the estimate at k+1 (state unchanged).
@@ -222,7 +255,7 @@ class AdaptiveObserver:
             return
         phi = self._phi
         self.x = self.F @ self._xf + self.G * float(u) + self.H * float(phi @ self.theta)
-        self.Xi = self.FIKC @ self.Xi + np.outer(self.H, phi)
+        self.Xi = (self.F if self._coasted else self.FIKC) @ self.Xi + np.outer(self.H, phi)
 
     @classmethod
     def from_scenario(cls, sc):

@@ -135,6 +135,18 @@ PARAMS = (
     _p('delay_compensation', COMMON, False,
        'observer publishes its one-step prediction (with the voltage already applied '
        'over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay'),
+    _p('command_drop_probability', COMMON, 0.0,
+       'fault injection: each command is lost with this probability (the drive holds the '
+       'last command that arrived); seeded, see link.py', '', lo=0.0, hi=0.9),
+    _p('command_extra_delay_s', COMMON, 0.0,
+       'fault injection: extra transport delay of every command (whole samples in '
+       'lockstep and offline)', 's', lo=0.0, hi=1.0),
+    _p('encoder_position_limit_arcsec', COMMON, 1.3e6,
+       'an encoder position beyond +-limit is refused as absurd (azimuth range +-360 deg)',
+       'arcsec', hi=1.0e9, **_POS),
+    _p('encoder_speed_limit_arcsec_s', COMMON, 3.6e4,
+       'an encoder velocity, or a position jump per sample, beyond this speed is refused '
+       'as absurd (10 deg/s)', 'arcsec/s', hi=1.0e9, **_POS),
     # --- plant ------------------------------------------------------------
     _p('substeps', PLANT, 10, 'RK4 integration sub-steps per sample', '', lo=1, hi=1000),
     _p('mismatch_J', PLANT, 1.0, 'true inertia / nominal (model) inertia (robustness case)',
@@ -218,6 +230,20 @@ PARAMS = (
        '(motor shaft), 1 sigma', 'N*m', hi=1.0e6, **_POS),
     _p('use_velocity', OBSERVER, True,
        'use the measured velocity as a second output (weighted by its noise)'),
+    _p('encoder_drop_probability', OBSERVER, 0.0,
+       'fault injection: each encoder sample is lost on its way to the observer with this '
+       'probability (a step without correction); seeded, see link.py', '', lo=0.0, hi=0.9),
+    _p('encoder_extra_delay_s', OBSERVER, 0.0,
+       'fault injection: extra transport delay of the encoder samples (corrected late, '
+       'propagated to the present; whole samples in lockstep and offline)', 's',
+       lo=0.0, hi=1.0),
+    _p('observer_outage_start_s', OBSERVER, 0.0,
+       'offline simulator fault: the observer is lost from this time (0 with '
+       'observer_outage_s = 0: none); in the graph kill the node instead', 's',
+       hi=1.0e6, **_NONNEG),
+    _p('observer_outage_s', OBSERVER, 0.0,
+       'offline simulator fault: length of the observer outage; it restarts fresh after',
+       's', hi=1.0e6, **_NONNEG),
     # --- controller -------------------------------------------------------
     _p('reference', CONTROLLER, 'sine', "'sine' 10\"sin t + 10\", 'slope' 1\"t + 1\", "
        "'tracking' constant-rate ramp", choices=('sine', 'slope', 'tracking')),
@@ -256,6 +282,16 @@ PARAMS = (
        **_POS),
     _p('hosm_beta2', CONTROLLER, 2.0, 'outer coefficient (2 in Eq. 12)', '', hi=1.0e6,
        **_POS),
+    _p('degraded_law', CONTROLLER, 'levant',
+       "law while the observer's estimate is stale: 'levant' (HOSM on Levant's "
+       "differentiator of the encoder), 'pid' (robust PID on the encoder) or 'zero' (0 V); "
+       'see supervisor.py', choices=('levant', 'pid', 'zero')),
+    _p('observer_timeout_periods', CONTROLLER, 5,
+       'realtime: no estimate for this many encoder samples -> degraded law (lockstep: '
+       "the plant's re-send of a sample)", 'samples', lo=1, hi=100000),
+    _p('observer_recovery_periods', CONTROLLER, 500,
+       'fresh estimates needed in a row before the nominal law takes over again',
+       'samples', lo=1, hi=1000000),
     _p('position_source', CONTROLLER, 'observer',
        "s = theta - k(t) with theta from the 'observer' (filtered) or 'measured' encoder",
        choices=('observer', 'measured')),
@@ -291,6 +327,10 @@ def _check_cross(values):
         raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = 1 "
                           "in lockstep mode (it predicts one sample ahead), got "
                           f"command_delay_steps={values['command_delay_steps']!r}")
+    if values['delay_compensation'] and (values['command_extra_delay_s'] > 0
+                                         or values['encoder_extra_delay_s'] > 0):
+        raise ConfigError("parameter 'delay_compensation' works with command_extra_delay_s "
+                          'and encoder_extra_delay_s = 0 only (it predicts one sample)')
     if values['settle_s'] >= values['duration_s']:
         raise ConfigError(f"parameter 'settle_s' must be < duration_s "
                           f"({values['duration_s']!r}), got {values['settle_s']!r}")

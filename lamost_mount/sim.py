@@ -41,6 +41,8 @@ class ServoLoop:
 
     def __init__(self, sc, reference=None, controller=None, reference_obj=None):
         from .baselines import LevantDifferentiator, make_controller
+        from .link import LossyLink, delay_steps
+        from .supervisor import DegradedLaw, ObserverWatch
         self.sc = sc
         self.ts = sc.ts
         self.plant = MountPlant.from_scenario(sc)
@@ -56,21 +58,91 @@ class ServoLoop:
         self.reference = (reference_obj if reference_obj is not None
                           else make_reference(sc, reference))
         self.k = 0
-        # commands waiting to be applied (command_delay_steps of them)
-        self.pending = deque([0.0] * sc.command_delay_steps)
+        # command path: command_delay_steps + extra delay, losses (link.py); the
+        # drive holds the newest command that arrived
+        d_cmd = sc.command_delay_steps + delay_steps(sc.command_extra_delay_s, sc.rate_hz)
+        self.command_link = LossyLink(
+            sc.command_drop_probability, d_cmd,
+            make_rng(sc.seed, 'command_link') if sc.command_drop_probability > 0 else None)
+        self.command_link.line = deque([0.0] * d_cmd)
+        self.u_hold = 0.0
+        # encoder path to the observer (the controller's own encoder input is direct)
+        self.encoder_link = LossyLink.from_scenario(sc, 'encoder')
+        self.d_enc = delay_steps(sc.encoder_extra_delay_s, sc.rate_hz)
+        self.u_hist = deque([0.0] * self.d_enc)      # voltages over [t_k-d, t_k)
+        # observer outage (offline fault) and the controller's degraded law
+        n0 = int(round(sc.observer_outage_start_s * sc.rate_hz))
+        self.outage = (n0, n0 + int(round(sc.observer_outage_s * sc.rate_hz)))
+        self.watch = ObserverWatch(sc.observer_timeout_periods,
+                                   sc.observer_recovery_periods, lockstep=False)
+        self.degraded = DegradedLaw(sc.degraded_law, sc)
+        self.degraded_trace = False
+        # mean of the nominal commands (10 ms): the equivalent control of the
+        # switching law, from which the degraded PID takes over bumpless
+        self.u_avg = 0.0
+        self.avg_gain = DegradedLaw.average_gain(sc.ts)
+
+    def _next_voltage(self):
+        line = self.command_link.line
+        if not line:
+            return self.plant.u
+        return line[0] if line[0] is not None else self.plant.clamp(self.u_hold)
+
+    def _estimate(self, k, y):
+        """Observer output for sample k, or None during an outage."""
+        n0, n1 = self.outage
+        if n0 <= k < n1:
+            if k == n1 - 1:                    # restarted fresh after the outage
+                self.observer = AdaptiveObserver.from_scenario(self.sc)
+            return None
+        if not self.encoder_link.active:
+            return self.observer.correct(*y)
+        y_obs = self.encoder_link.transmit(y)
+        if k < self.d_enc:
+            return self.observer.coast()
+        est = self.observer.correct(*y_obs) if y_obs is not None else self.observer.coast()
+        return est if self.d_enc == 0 else self.observer.forecast(self.u_hist)
 
     def step(self):
         """One sample; returns (truth, measurement, estimate, ref, applied u)."""
         t = self.k * self.ts
         truth = self.plant.truth()
         y = self.encoder.measure(truth.theta, truth.omega)
-        est = self.observer.correct(*y)
         ref = self.reference.derivatives(t)
+        if self.sc.controller != 'hosm_levant':     # the laws that need the observer
+            self.watch.note_encoder(self.k)
+        self.degraded.observe(ref, y[0], y[1])
+        est = self._estimate(self.k, y)
+        if est is not None and self.watch.note_state(self.k):
+            self.degraded.release()
+        degraded = self.watch.degraded
+        self.degraded_trace = degraded
+        if degraded or est is None:
+            u_cmd = (self.degraded.compute(ref, y[0], y[1], self.u_avg) if degraded
+                     else self.u_hold)       # stale, not yet timed out: hold
+            est = est if est is not None else self.observer.coast()
+        else:
+            u_cmd = self._nominal(t, truth, y, est, ref)
+        if not degraded:
+            self.u_avg += self.avg_gain * (u_cmd - self.u_avg)
+        v = self.command_link.transmit(u_cmd)
+        if v is not None:
+            self.u_hold = v
+        u = self.plant.step(self.u_hold, self.ts)
+        n0, n1 = self.outage
+        if not n0 <= self.k < n1:
+            self.observer.predict(self.u_hist[0] if self.d_enc else u)
+        if self.d_enc:
+            self.u_hist.append(u)
+            self.u_hist.popleft()
+        self.k += 1
+        return truth, y, est, ref, u
+
+    def _nominal(self, t, truth, y, est, ref):
         ctl_est, ctl_ref = est, ref
         if self.sc.delay_compensation:
             # the command acts from t_k+1: aim at the state and reference there
-            u_now = self.pending[0] if self.pending else self.plant.u
-            ctl_est = self.observer.lookahead(u_now)
+            ctl_est = self.observer.lookahead(self._next_voltage())
             ctl_ref = self.reference.derivatives(t + self.ts)
         pos, vel, acc = ctl_est.position, ctl_est.velocity, ctl_est.acceleration
         if self.sc.position_source == 'measured':
@@ -80,12 +152,7 @@ class ServoLoop:
         elif self.differentiator is not None:  # Levant: s, s', s'' from the encoder alone
             z0, z1, z2 = self.differentiator.update(y[0] - ctl_ref[0])
             pos, vel, acc = ctl_ref[0] + z0, ctl_ref[1] + z1, ctl_ref[2] + z2
-        u_cmd = self.controller.compute(ctl_ref, pos, vel, acc)
-        self.pending.append(u_cmd)
-        u = self.plant.step(self.pending.popleft(), self.ts)
-        self.observer.predict(u)
-        self.k += 1
-        return truth, y, est, ref, u
+        return self.controller.compute(ctl_ref, pos, vel, acc)
 
 
 TRACE_FIELDS = ('t', 'theta', 'omega', 'accel', 'disturbance', 'friction', 'wind',

@@ -9,6 +9,13 @@ the encoder sample of the same stamp and uses the measured position for s.
 Stale or out-of-order estimates are refused and counted; a repeated estimate
 (the plant re-sent a sample) is answered with the same command.
 
+It also reads the encoder: when the observer's estimate goes stale
+(supervisor.ObserverWatch: observer_timeout_periods samples in realtime, the
+plant's re-send of a sample in lockstep) it answers each encoder sample with
+the degraded law (degraded_law, supervisor.DegradedLaw) and reports it on
+/diagnostics (WARN 'DEGRADED'); after observer_recovery_periods fresh
+estimates in a row the nominal law takes over again.
+
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
 import math
@@ -24,7 +31,8 @@ from trajectory_msgs.msg import JointTrajectory
 from ..baselines import LevantDifferentiator, make_controller
 from ..reference import make_reference
 from ..scenario import CONTROLLER
-from ..units import rad_to_arcsec
+from ..supervisor import DegradedLaw, ObserverWatch
+from ..units import arcsec_to_rad, rad_to_arcsec
 from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, HopLatency,
                      joint_sample, ParamBinding, RateMeter, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg, trajectory_sample)
@@ -70,7 +78,18 @@ class ControllerNode(Node):
         self.hop = HopLatency()              # /mount/observer/state publish -> take
         self.err_sum2 = 0.0
         self.err_n = 0
-        self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0)
+        self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
+                          rejected_future=0, rejected_absurd=0, degraded_commands=0)
+        self.watch = ObserverWatch(sc.observer_timeout_periods, sc.observer_recovery_periods,
+                                   lockstep=sc.mode == 'lockstep')
+        self.fallback = DegradedLaw(sc.degraded_law, sc)
+        self.u_avg = 0.0                     # mean nominal command (bumpless take-over)
+        self.avg_gain = DegradedLaw.average_gain(sc.ts)
+        self.pos_limit = arcsec_to_rad(sc.encoder_position_limit_arcsec)
+        self.speed_limit = arcsec_to_rad(sc.encoder_speed_limit_arcsec_s)
+        self.lead = 1 if sc.delay_compensation else 0
+        # the watch guards the laws that need the observer (not HOSM + Levant)
+        self.uses_observer = sc.controller != 'hosm_levant'
         self.pub_cmd = self.create_publisher(Vector3Stamped, TOPICS['drive_voltage'],
                                              PUB_QOS)
         self.pub_ref = self.create_publisher(JointTrajectory, TOPICS['reference'], PUB_QOS)
@@ -78,9 +97,8 @@ class ControllerNode(Node):
                                               DIAG_QOS)
         self.create_subscription(JointTrajectory, TOPICS['observer_state'], self._on_state,
                                  sub_qos(self.sc))
-        if self.measured or self.levant is not None:
-            self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder,
-                                     sub_qos(self.sc))
+        self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder,
+                                 sub_qos(self.sc))
         if self.true_accel:
             self.create_subscription(JointTrajectory, TOPICS['truth'], self._on_truth,
                                      sub_qos(self.sc))
@@ -118,7 +136,19 @@ class ControllerNode(Node):
         if sample is None:
             self.stats['rejected_invalid'] += 1
             return
-        self._store(self.states, self.sclock.index(msg.header.stamp), sample)
+        idx = self.sclock.index(msg.header.stamp)
+        newest = self.watch.last_encoder
+        if newest is not None and idx > newest + 2 + self.lead:
+            self.stats['rejected_future'] += 1       # no such encoder sample yet
+            return
+        if self.watch.degraded:
+            if self.watch.note_state(idx):
+                self.fallback.release()
+                self.get_logger().info(f'observer estimates fresh again at sample {idx}: '
+                                       'nominal law')
+            return                                   # this sample was answered
+        self.watch.note_state(idx)
+        self._store(self.states, idx, sample)
 
     def _on_truth(self, msg):
         sample = trajectory_sample(msg)
@@ -132,7 +162,36 @@ class ControllerNode(Node):
         if sample is None:
             self.stats['rejected_invalid'] += 1
             return
-        self._store(self.encs, self.sclock.index(msg.header.stamp), sample[0])
+        pos, vel = sample
+        if abs(pos) > self.pos_limit or abs(vel) > self.speed_limit:
+            self.stats['rejected_absurd'] += 1
+            return
+        idx = self.sclock.index(msg.header.stamp)
+        if self.last_idx is not None and idx < self.last_idx:
+            self.stats['rejected_stale'] += 1
+            return
+        first = self.watch.last_encoder is None or idx > self.watch.last_encoder
+        ref = self.ref.derivatives(idx * self.sclock.ts)
+        if first:
+            self.fallback.observe(ref, pos, vel)
+        if not self.uses_observer:
+            self.watch.last_encoder = max(idx, self.watch.last_encoder or idx)
+        was = self.watch.degraded
+        if self.uses_observer and self.watch.note_encoder(idx):
+            if not was:
+                self.get_logger().warn(f'observer estimate stale at sample {idx}: '
+                                       f'degraded law {self.sc.degraded_law!r}')
+            if idx == self.last_idx:
+                if self.cache is not None:
+                    self.stats['duplicates'] += 1
+                    self._publish(*self.cache)
+                return
+            u = self.fallback.compute(ref, pos, vel, self.u_avg)
+            self.stats['degraded_commands'] += 1
+            self._answer(idx, u, ref, pos)
+            return
+        if self.measured or self.levant is not None:
+            self._store(self.encs, idx, pos)
 
     # ------------------------------------------------------------------ control
     def _try(self, idx):
@@ -155,9 +214,13 @@ class ControllerNode(Node):
             if self.true_accel:
                 acc = self.truths.pop(idx)
         u = self.ctrl.compute(ref, pos, vel, acc)
+        self.u_avg += self.avg_gain * (u - self.u_avg)
+        self._answer(idx, u, ref, pos)
+
+    def _answer(self, idx, u, ref, pos):
         self.last_idx = idx
         for table in (self.states, self.encs, self.truths):
-            for key in [k for k in table if k < idx]:
+            for key in [k for k in table if k <= idx]:
                 del table[key]
         self.stats['commands'] += 1
         if idx * self.sclock.ts >= self.sc.settle_s:
@@ -185,8 +248,15 @@ class ControllerNode(Node):
         values.update(self.hop.summary('hop_state'))
         values['reference'] = self.sc.reference
         values['hosm_law'] = self.sc.hosm_law
+        values['degraded'] = self.watch.degraded
+        values['degraded_entries'] = self.watch.entries
+        values['degraded_exits'] = self.watch.exits
+        values['degraded_law'] = self.sc.degraded_law
         level = DiagnosticStatus.OK
         msg = 'tracking' if self.last_idx is not None else 'waiting for the observer'
+        if self.watch.degraded:
+            level = DiagnosticStatus.WARN
+            msg = f'DEGRADED: observer estimate stale, {self.sc.degraded_law} law on the encoder'
         if self.stats['rejected_invalid']:
             level = DiagnosticStatus.WARN
             msg += '; invalid estimates refused'

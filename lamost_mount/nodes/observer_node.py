@@ -13,6 +13,18 @@ lockstep: a sample waits until the applied voltage it needs has arrived, so
 the result does not depend on message timing. realtime: it never waits; a
 missing voltage is replaced by the last known one and counted.
 
+Encoder samples are validated: NaN/Inf, a missing joint, a position beyond
+encoder_position_limit_arcsec, a velocity or a jump from the last sample
+faster than encoder_speed_limit_arcsec_s, and stale stamps are refused and
+counted (/diagnostics), never integrated.
+
+Injected faults on the encoder path (encoder_drop_probability,
+encoder_extra_delay_s; link.py): in lockstep the same seeded link as the
+offline simulator - a lost sample is a step without correction (coast), a
+delayed one is corrected late and propagated to the present (forecast). In
+realtime a lost message is dropped and a delayed one is held on the
+monotonic clock.
+
 Run: ``ros2 run lamost_mount observer --ros-args --params-file config/default.yaml``
 """
 
@@ -24,8 +36,13 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from collections import deque
+import time
+
+from ..link import LossyLink, delay_steps
 from ..observer import AdaptiveObserver
 from ..scenario import OBSERVER
+from ..units import arcsec_to_rad
 from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, finite, HopLatency,
                      joint_sample, ParamBinding, RateMeter, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg)
@@ -54,7 +71,17 @@ class ObserverNode(Node):
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/encoder publish -> take
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
-                          voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0)
+                          voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0,
+                          rejected_absurd=0, injected_encoder_losses=0)
+        self.pos_limit = arcsec_to_rad(sc.encoder_position_limit_arcsec)
+        self.speed_limit = arcsec_to_rad(sc.encoder_speed_limit_arcsec_s)
+        self.last_meas = None            # (index, position) of the last accepted sample
+        # encoder path faults (link.py); lockstep: lagged observer, see _process_link
+        self.link = LossyLink.from_scenario(sc, 'encoder')
+        self.d_enc = delay_steps(sc.encoder_extra_delay_s, sc.rate_hz)
+        self.delay_ns = int(round(sc.encoder_extra_delay_s * 1e9))
+        self._held = deque()             # realtime: (release ns, index, sample)
+        self.link_k = None               # lockstep with a link: newest sample handled
         self.pub_state = self.create_publisher(JointTrajectory, TOPICS['observer_state'],
                                                PUB_QOS)
         self.pub_acc = self.create_publisher(AccelStamped, TOPICS['observer_acceleration'],
@@ -65,7 +92,8 @@ class ObserverNode(Node):
                                               DIAG_QOS)
         self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
                                  self._on_applied, sub_qos(self.sc))
-        if not self.realtime:
+        command_faults = sc.command_drop_probability > 0 or sc.command_extra_delay_s > 0
+        if not self.realtime and not command_faults:
             # lockstep: the voltage over [t_j, t_j+1) is clamp(command of sample
             # j - command_delay_steps); taking it from the command (which reaches
             # the plant and this node at once) keeps the plant's applied-voltage
@@ -84,6 +112,9 @@ class ObserverNode(Node):
             m.header.frame_id = JOINT
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self.realtime and self.delay_ns > 0:
+            self.create_timer(min(sc.ts, 0.001), self._release_held,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_params(self, sc, changes):
         o = self.obs
@@ -118,10 +149,10 @@ class ObserverNode(Node):
 
     def _store_voltage(self, idx, u):
         self.applied[idx] = u
-        if len(self.applied) > KEEP and self.last_idx is not None:
+        if len(self.applied) > KEEP + self.d_enc and self.last_idx is not None:
             # drop only what is behind the processed sample: a lagging observer in
             # lockstep must still find every voltage it has to wait for
-            for key in [j for j in self.applied if j < self.last_idx - 1]:
+            for key in [j for j in self.applied if j < self.last_idx - 1 - self.d_enc]:
                 del self.applied[key]
         if self.pending:
             self._process()
@@ -140,8 +171,44 @@ class ObserverNode(Node):
             else:
                 self.stats['rejected_stale'] += 1
             return
+        if not self._plausible(idx, sample):
+            self.stats['rejected_absurd'] += 1
+            return
+        self.last_meas = (idx, sample[0])
+        if self.link.active:
+            if not self.realtime:
+                self.pending[idx] = sample
+                self._process_link()
+                return
+            if self.link.lost():
+                self.stats['injected_encoder_losses'] += 1
+                return
+            if self.delay_ns > 0:
+                self._held.append((time.monotonic_ns() + self.delay_ns, idx, sample))
+                return
         self.pending[idx] = sample
         self._process()
+
+    def _plausible(self, idx, sample):
+        """Magnitude checks: position range, speed, jump from the last sample."""
+        pos, vel = sample
+        if abs(pos) > self.pos_limit or abs(vel) > self.speed_limit:
+            return False
+        if self.last_meas is not None and idx > self.last_meas[0]:
+            j, p = self.last_meas
+            if abs(pos - p) > self.speed_limit * (idx - j) * self.sclock.ts:
+                return False
+        return True
+
+    def _release_held(self):
+        """Realtime: encoder samples held for the injected delay arrive now."""
+        now = time.monotonic_ns()
+        while self._held and self._held[0][0] <= now:
+            _, idx, sample = self._held.popleft()
+            if self.last_idx is None or idx > self.last_idx:
+                self.pending[idx] = sample
+        if self.pending:
+            self._process()
 
     def _voltage(self, idx):
         """Voltage applied over [t_idx, t_idx+1), or None if not known (yet)."""
@@ -181,6 +248,41 @@ class ObserverNode(Node):
             self.stats['samples'] += 1
             self.cache = (out_idx, est)
             self._publish(out_idx, est)
+
+    def _process_link(self):
+        """Lockstep with an encoder-path link: the offline simulator's lagged observer.
+
+        Sample m goes through the link; what arrives is sample j = m - d (or
+        nothing). The observer is advanced to j with u_j-1, corrected with y_j
+        (or coasts), and its estimate propagated over u_j .. u_m-1 to t_m.
+        Every voltage used is one the plant applied before sample m."""
+        d = self.d_enc
+        while self.pending:
+            m = min(self.pending)
+            first = m if self.link_k is None else self.link_k + 1
+            if any(j not in self.applied for j in range(max(0, first - d - 1), m)):
+                return                               # wait for the voltages
+            sample = self.pending.pop(m)
+            for i in range(first, m + 1):
+                if i != m:
+                    self.stats['gaps'] += 1
+                arrived = self.link.transmit(sample if i == m else None)
+                if arrived is None and i >= d:
+                    self.stats['injected_encoder_losses'] += 1
+                j = i - d
+                if j >= 1 and self.obs.x is not None:
+                    self.obs.predict(self.applied[j - 1])
+                if j < 0:
+                    est = self.obs.coast()
+                else:
+                    est = self.obs.correct(*arrived) if arrived is not None else self.obs.coast()
+                    if d:
+                        est = self.obs.forecast([self.applied[q] for q in range(j, i)])
+            self.link_k = m
+            self.last_idx = m
+            self.stats['samples'] += 1
+            self.cache = (m, est)
+            self._publish(m, est)
 
     def _publish(self, idx, est):
         sc = self.sclock

@@ -29,6 +29,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from ..encoder import Encoder
+from ..link import LossyLink, delay_steps
 from ..plant import MountPlant
 from ..scenario import PLANT
 from ..units import arcsec_to_rad
@@ -58,11 +59,21 @@ class PlantNode(Node):
         self.k = 0
         self.started = False
         self.finished = False
-        self.pending = deque([0.0] * sc.command_delay_steps)
+        # command path (lockstep): command_delay_steps + the injected extra delay in
+        # samples, injected losses (link.py, same seed as the offline simulator);
+        # the drive holds the newest command that arrived
+        self.n_delay = sc.command_delay_steps + delay_steps(sc.command_extra_delay_s,
+                                                            sc.rate_hz)
+        self.link = LossyLink.from_scenario(sc, 'command')
+        self.pending = self.link.line = deque([0.0] * self.n_delay)
+        self.u_hold = 0.0                    # newest command that arrived
         self.u_next = 0.0                    # applied over [t_k, t_k+1) when known early
+        self._delayed = deque()              # realtime: (release ns, index, volts)
+        self.extra_delay_ns = int(round(sc.command_extra_delay_s * 1e9))
         self.stats = dict(commands=0, rejected_nonfinite=0, rejected_stale=0,
-                          rejected_future=0, rejected_absurd=0, late_commands=0, safe_state_entries=0, missed_commands=0,
-                          resent=0, late_ticks=0)
+                          rejected_future=0, rejected_absurd=0, late_commands=0,
+                          safe_state_entries=0, missed_commands=0, resent=0, late_ticks=0,
+                          injected_command_losses=0)
         self._latest = None                  # realtime: (index, volts)
         self.safe_state = False              # realtime watchdog tripped
         self._published = -1                 # realtime: newest sample published
@@ -130,8 +141,11 @@ class PlantNode(Node):
         self._send_encoder(k)
         if applied_prev is not None:
             self._publish_applied(k - 1, applied_prev)
-        if self.sc.command_delay_steps > 0:
-            self.u_next = self.plant.clamp(self.pending.popleft())
+        if self.n_delay > 0:
+            v = self.pending.popleft()
+            if v is not None:
+                self.u_hold = v
+            self.u_next = self.plant.clamp(self.u_hold)
             self._publish_applied(k, self.u_next)
         self._publish_clock(k)
         self._send_truth(k)
@@ -187,6 +201,14 @@ class PlantNode(Node):
             if idx > self._published:              # answers a sample not yet published
                 self.stats['rejected_future'] += 1
                 return
+            if self.link.active:
+                # injected faults, realtime: lose the message, or hold it for the delay
+                if self.link.lost():
+                    self.stats['injected_command_losses'] += 1
+                    return
+                if self.extra_delay_ns > 0:
+                    self._delayed.append((time.monotonic_ns() + self.extra_delay_ns, idx, u))
+                    return
             if latest is not None and idx <= latest[0]:
                 self.stats['rejected_stale'] += 1
                 return
@@ -201,11 +223,16 @@ class PlantNode(Node):
             return
         self._note_latency(idx)
         applied_prev = None
-        if self.sc.command_delay_steps > 0:
+        if self.link.lost():                    # injected loss: never arrived
+            self.stats['injected_command_losses'] += 1
+            u = None
+        if self.n_delay > 0:
             self.pending.append(u)
             u_apply = self.u_next
         else:
-            u_apply = applied_prev = self.plant.clamp(u)
+            if u is not None:
+                self.u_hold = u
+            u_apply = applied_prev = self.plant.clamp(self.u_hold)
         self.plant.step(u_apply, self.sclock.ts)
         self.k += 1
         if self.k >= self.n_steps:
@@ -224,7 +251,7 @@ class PlantNode(Node):
             self._last_progress = (self.k, now)
         elif now - t >= WATCHDOG_S:
             self.stats['resent'] += 1
-            if self.sc.command_delay_steps > 0:
+            if self.n_delay > 0:
                 self._publish_applied(self.k, self.u_next)
             self._send_encoder(self.k)
             self._send_truth(self.k)
@@ -251,6 +278,7 @@ class PlantNode(Node):
                 pass
             if time.monotonic_ns() - deadline > ts_ns // 2:
                 self.stats['late_ticks'] += 1
+            self._release_delayed()
             latest = self._latest
             if k > 0 and (latest is None or latest[0] < k - 1):
                 self.stats['late_commands'] += 1
@@ -277,6 +305,19 @@ class PlantNode(Node):
             # a command can still be in flight for the last samples: give it 50 ms
             time.sleep(0.05)
             self._finish()
+
+    def _release_delayed(self):
+        """Realtime: commands held for the injected delay arrive now."""
+        now = time.monotonic_ns()
+        while self._delayed and self._delayed[0][0] <= now:
+            _, idx, u = self._delayed.popleft()
+            latest = self._latest
+            if latest is not None and idx <= latest[0]:
+                self.stats['rejected_stale'] += 1
+                continue
+            self._received.add(idx)
+            self._latest = (idx, u)
+            self._note_latency(idx)
 
     # ------------------------------------------------------------------ end
     def _finish(self):

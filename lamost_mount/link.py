@@ -1,0 +1,69 @@
+"""Lossy, delayed transport of a sample stream (fault injection, issue #5).
+
+Models one network path of the servo loop in sampled time: the value sent at
+sample k arrives at sample k + delay_steps unless it is lost (independently,
+with probability drop_probability, from a seeded generator). The receiver
+holds the newest value that has arrived (zero-order hold) or, for the encoder,
+knows that sample is missing.
+
+Used on the command path (controller -> plant: the plant holds the last
+command that arrived) and the encoder path (plant -> observer: a lost sample
+is a step without a measurement, :meth:`AdaptiveObserver.coast`; a delayed one
+is corrected late and propagated to the present with
+:meth:`AdaptiveObserver.forecast`). The offline simulator and the lockstep
+nodes use this class with the same seeds, so they lose the same samples.
+In realtime the nodes apply the drop probability to each message and hold a
+message for the extra delay on the monotonic clock instead.
+
+Delays are given in seconds (``*_extra_delay_s``) and rounded to whole
+samples in sampled time: :func:`delay_steps`.
+"""
+from collections import deque
+
+from .wind import make_rng
+
+
+def delay_steps(delay_s, rate_hz):
+    """Extra delay in whole samples (rounded to the nearest sample)."""
+    return int(round(float(delay_s) * float(rate_hz)))
+
+
+class LossyLink:
+    """Sample stream through a path that loses and delays samples."""
+
+    def __init__(self, drop_probability=0.0, delay_steps=0, rng=None):
+        if not 0.0 <= drop_probability < 1.0:
+            raise ValueError('link: drop_probability must be in [0, 1)')
+        if delay_steps < 0:
+            raise ValueError('link: delay_steps must be >= 0')
+        if drop_probability > 0.0 and rng is None:
+            raise ValueError('link: a drop probability needs a random generator')
+        self.p = float(drop_probability)
+        self.rng = rng
+        self.line = deque([None] * int(delay_steps))
+        self.sent = 0
+        self.dropped = 0
+
+    @classmethod
+    def from_scenario(cls, sc, path):
+        """The 'command' or 'encoder' path of a scenario (seeded per path)."""
+        p = getattr(sc, f'{path}_drop_probability')
+        d = delay_steps(getattr(sc, f'{path}_extra_delay_s'), sc.rate_hz)
+        return cls(p, d, make_rng(sc.seed, f'{path}_link') if p > 0 else None)
+
+    @property
+    def active(self):
+        return self.p > 0.0 or len(self.line) > 0
+
+    def lost(self):
+        """Draw whether the next message is lost (realtime use: one draw per message)."""
+        self.sent += 1
+        if self.p > 0.0 and self.rng.random() < self.p:
+            self.dropped += 1
+            return True
+        return False
+
+    def transmit(self, value):
+        """Send this sample's value; return what arrives now (None: nothing)."""
+        self.line.append(None if self.lost() else value)
+        return self.line.popleft()

@@ -1,0 +1,148 @@
+"""Observer watchdog and the controller's degraded law (issue #5).
+
+The HOSM law needs the observer's acceleration. When the observer's estimate
+goes stale (observer dead, its path lost) the controller must not hold its
+last command or wait: :class:`ObserverWatch` decides, per encoder sample, that
+the estimate is stale, and :class:`DegradedLaw` then drives from the encoder
+alone. When fresh estimates return (for ``recovery_periods`` samples in a
+row, e.g. after the observer was restarted and has converged again) the
+nominal law takes over. Plain classes, explicit sample index, no ROS.
+
+Staleness (sample index k of the newest encoder sample, j of the newest
+observer estimate):
+
+* realtime: k - j > timeout_periods;
+* lockstep: the plant re-sent sample k twice (its watchdog saw no command for
+  2 x 0.25 s wall) and no estimate for k came: time is frozen there, so the
+  re-sends are the timeout (one re-send can be a loaded machine).
+
+Only after the first estimate: before it the controller waits (start-up).
+Until the timeout the plant holds the last command (zero-order hold).
+
+Measured (offline, default scenario, sine, 2 s observer outage at t = 6 s,
+test_faults.py): 'levant' 0.040" RMS / 0.18" max during the outage, 'pid'
+0.082" / 0.67", 'zero' 8.2" / 12"; nominal 0.0039" RMS before and after.
+
+Degraded laws (``degraded_law``):
+
+* ``'levant'`` (default): HOSM Eq. 12 fed Levant's differentiator of the
+  encoder error, which runs on every sample so it has converged when it
+  takes over;
+* ``'pid'``: the robust PID baseline of baselines.py on the encoder position
+  and velocity (no acceleration needed; takes over bumpless from the mean of
+  the nominal commands);
+* ``'zero'``: 0 V (let the brake / friction hold the mount).
+"""
+
+
+class ObserverWatch:
+    """Decides nominal / degraded from the indices of encoder and estimate samples."""
+
+    def __init__(self, timeout_periods, recovery_periods, lockstep):
+        if timeout_periods < 1 or recovery_periods < 1:
+            raise ValueError('watch: timeout_periods and recovery_periods must be >= 1')
+        self.timeout = int(timeout_periods)
+        self.recovery = int(recovery_periods)
+        self.lockstep = bool(lockstep)
+        self.degraded = False
+        self.last_encoder = None
+        self.last_state = None
+        self.fresh = 0
+        self.entries = 0
+        self.exits = 0
+        self.degraded_samples = 0
+        self.resends = 0
+
+    RESENDS = 2                # lockstep: re-sends of one sample that mean stale
+
+    def note_encoder(self, k):
+        """Encoder sample k arrived (again if re-sent); returns True if degraded."""
+        resent = self.last_encoder is not None and k <= self.last_encoder
+        if not resent:
+            self.last_encoder = k
+            self.resends = 0
+        elif k == self.last_encoder:
+            self.resends += 1
+        if not self.degraded and self.last_state is not None:
+            if self.lockstep:
+                stale = self.resends >= self.RESENDS and self.last_state < k
+            else:
+                stale = k - self.last_state > self.timeout
+            if stale:
+                self.degraded = True
+                self.entries += 1
+                self.fresh = 0
+        if self.degraded and not resent:
+            self.degraded_samples += 1
+        return self.degraded
+
+    def note_state(self, k):
+        """An estimate for sample k arrived; returns True if it recovered now."""
+        if self.last_state is None or k > self.last_state:
+            self.last_state = k
+        if not self.degraded:
+            return False
+        fresh = self.last_encoder is None or k >= self.last_encoder - 1
+        self.fresh = self.fresh + 1 if fresh else 0
+        if self.fresh >= self.recovery:
+            self.degraded = False
+            self.exits += 1
+            return True
+        return False
+
+
+class DegradedLaw:
+    """The controller's fallback on the encoder alone (see module doc)."""
+
+    KINDS = ('pid', 'levant', 'zero')
+    AVERAGE_S = 0.01           # time constant of the nominal commands' mean [s]
+
+    @classmethod
+    def average_gain(cls, ts):
+        """EMA gain for the mean of the nominal law's commands (its equivalent
+        control: HOSM switches at +-a, its mean is what the plant needs)."""
+        import math
+        return 1.0 - math.exp(-ts / cls.AVERAGE_S)
+
+    def __init__(self, kind, sc):
+        from .baselines import LevantDifferentiator, PID
+        from .hosm import HOSMController
+        if kind not in self.KINDS:
+            raise ValueError(f'degraded law: unknown kind {kind!r}')
+        self.kind = kind
+        self.pid = PID.from_scenario(sc) if kind == 'pid' else None
+        self.hosm = HOSMController.from_scenario(sc) if kind == 'levant' else None
+        self.levant = LevantDifferentiator.from_scenario(sc) if kind == 'levant' else None
+        self._z = None
+        self.active = False
+
+    def observe(self, ref, y_pos, y_vel):
+        """Every encoder sample (keeps the differentiator converged)."""
+        if self.levant is not None:
+            self._z = self.levant.update(y_pos - ref[0])
+
+    def compute(self, ref, y_pos, y_vel, u_prev=0.0):
+        """Voltage [V] for this sample; call :meth:`observe` first.
+
+        ``u_prev`` is the mean of the nominal law's last commands
+        (:meth:`average_gain`): the PID takes over bumpless (its integrator is
+        set so its first output equals u_prev)."""
+        first = not self.active
+        self.active = True
+        if self.kind == 'zero':
+            return 0.0
+        if self.kind == 'pid':
+            if first:
+                self.pid.reset()
+                u0 = self.pid.compute(ref, y_pos, y_vel, 0.0)
+                if self.pid.ki > 0 and abs(u_prev) < self.pid.limit:
+                    self.pid.integral += (float(u_prev) - u0) / self.pid.ki
+                    return float(u_prev)
+                return u0
+            return self.pid.compute(ref, y_pos, y_vel, 0.0)
+        z0, z1, z2 = self._z
+        return self.hosm.compute(ref, ref[0] + z0, ref[1] + z1, ref[2] + z2)
+
+    def release(self):
+        """The nominal law took over again."""
+        self.active = False
