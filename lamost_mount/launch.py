@@ -7,11 +7,22 @@ for discovery by polling the graph, runs for the scenario's duration (or until
 Ctrl-C), shows progress, stops every node (SIGINT, then SIGTERM, then SIGKILL;
 children also get SIGTERM if the launcher itself dies) and prints the metrics.
 
+Node failures: a dead observer or controller is restarted (at most
+MAX_RESTARTS times per node; ``--no-respawn`` ends the run instead) and the
+run goes on; the metrics list every interruption (``interruptions``: node,
+exit code, simulated and wall time of the death, of the restart and of the
+node's first output after it) and the time the tracking error took to come
+back to its level before the fault (``recovery_s``, metrics.recovery_time).
+``--fault NODE@T`` kills NODE (SIGKILL) when the simulation reaches T s, to
+study exactly that. The plant owns the simulated mount and its time: if it
+dies the run ends (reported), as a real drive's power loss would.
+
 Usage: ``lamost-mount-launch --mode lockstep --reference sine --duration 20``
 (also ``python -m lamost_mount.launch``).
 """
 import ctypes
 import json
+import math
 import os
 import random
 import signal
@@ -21,11 +32,17 @@ import tempfile
 import threading
 import time
 
+import numpy as np
+
 from .scenario import ConfigError, to_param_file
 from .sim import build_parser, scenario_from_args
 
 NODES = ('plant', 'observer', 'controller')
 DISCOVERY_TIMEOUT_S = 30.0
+RESPAWNABLE = ('observer', 'controller')
+MAX_RESTARTS = 5
+#: the topic each node publishes per sample (its first output after a restart)
+OUTPUT_OF = {'observer': 'observer_state', 'controller': 'reference'}
 
 
 def _pdeathsig():
@@ -50,13 +67,30 @@ class Graph:
     def __init__(self, params_file, env, log_dir, names=NODES, extra=()):
         self.procs = {}
         self.logs = {}
+        self._spec = (params_file, env, tuple(extra))
         for name in names:
-            log = open(os.path.join(log_dir, f'{name}.log'), 'wb')
-            self.logs[name] = log
-            self.procs[name] = subprocess.Popen(
-                node_command(name, params_file, extra), env=env, stdout=log,
-                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                start_new_session=True, preexec_fn=_pdeathsig)
+            self.logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'wb')
+            self._start(name)
+
+    def _start(self, name):
+        params_file, env, extra = self._spec
+        self.procs[name] = subprocess.Popen(
+            node_command(name, params_file, extra), env=env, stdout=self.logs[name],
+            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            start_new_session=True, preexec_fn=_pdeathsig)
+
+    def kill(self, name, sig=signal.SIGKILL):
+        try:
+            os.killpg(self.procs[name].pid, sig)
+        except ProcessLookupError:
+            pass
+        self.procs[name].wait(timeout=10.0)
+
+    def respawn(self, name):
+        """Start a dead node again (same command, same parameter file)."""
+        self.logs[name].write(b'\n--- restarted by lamost-mount-launch ---\n')
+        self.logs[name].flush()
+        self._start(name)
 
     def cpu_seconds(self):
         """{name: user + system CPU seconds so far} of the running nodes."""
@@ -122,13 +156,22 @@ def wait_for_graph(node, procs, timeout=DISCOVERY_TIMEOUT_S):
 
 
 def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
-              container=False, record=None, plot=None):
-    """Run the node graph on scenario ``sc``; return the metrics dict."""
+              container=False, record=None, plot=None, faults=(), respawn=True,
+              monitor=None):
+    """Run the node graph on scenario ``sc``; return the metrics dict.
+
+    ``faults``: (node, simulated time [s]) pairs: SIGKILL the node then.
+    ``respawn``: restart a dead observer / controller and go on.
+    ``monitor(graph, recorder)``: called every 50 ms while the run goes on."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
     from .nodes.recorder_node import RecorderNode
 
+    for n, t in faults:
+        if n not in NODES or container:
+            raise ValueError(f'fault: unknown node {n!r} (one of {", ".join(NODES)}; '
+                             'not with the container)')
     domain = pick_domain_id(domain_id)
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain)
@@ -166,6 +209,9 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     wall0 = time.monotonic()
     interrupted = False
     failure = None
+    pending_faults = sorted(((float(t), n) for n, t in faults), reverse=True)
+    events = []                 # interruptions, filled while running
+    restarts = {n: 0 for n in NODES}
     try:
         wait_for_graph(recorder, graph)
         t_discovered = time.monotonic() - wall0
@@ -187,10 +233,41 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                     last_count, finished_at = count, time.monotonic()
                 elif time.monotonic() - finished_at > 3.0:
                     break
+            if monitor is not None:
+                monitor(graph, recorder)
+            sim_now = recorder.truth_samples() / sc.rate_hz
+            while pending_faults and sim_now >= pending_faults[-1][0]:
+                _, name = pending_faults.pop()
+                graph.kill(name)
+                if progress:
+                    print(f'  fault: killed {name} at {sim_now:.2f} s simulated',
+                          file=sys.stderr, flush=True)
+            for ev in events:             # first output of a restarted node
+                if ev.get('back_wall_s') is None and ev['node'] in OUTPUT_OF and \
+                        len(recorder.raw[OUTPUT_OF[ev['node']]]) > ev['_count']:
+                    ev['back_wall_s'] = time.monotonic() - wall0
             dead = graph.dead()
-            if dead:
-                failure = f'node(s) exited during the run: {dead}'
-                break
+            if dead and finished_at is None:
+                bad = {n: c for n, c in dead.items()
+                       if not (respawn and n in RESPAWNABLE and restarts[n] < MAX_RESTARTS)}
+                if bad:
+                    failure = f'node(s) exited during the run: {bad}'
+                    if 'plant' in bad:
+                        failure += (' (the plant holds the simulated mount and its time: '
+                                    'the run ends with it)')
+                    break
+                for name, code in dead.items():
+                    restarts[name] += 1
+                    events.append({'node': name, 'exit_code': code,
+                                   'died_sim_s': sim_now,
+                                   'died_wall_s': time.monotonic() - wall0,
+                                   '_count': len(recorder.raw[OUTPUT_OF[name]]),
+                                   'back_wall_s': None})
+                    graph.respawn(name)
+                    events[-1]['restarted_wall_s'] = time.monotonic() - wall0
+                    if progress:
+                        print(f'  {name} exited ({code}) at {sim_now:.2f} s simulated: '
+                              'restarted', file=sys.stderr, flush=True)
             now = time.monotonic()
             if now - wall0 > timeout_s:
                 failure = f'run timed out after {timeout_s:.0f} s'
@@ -218,7 +295,9 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     status = recorder.plant_status()
     recorder_status = {n: recorder.status(n) for n in NODES}
     try:
-        m, _, col = recorder.score(sc.settle_s, n_steps)
+        from .reference import make_reference
+        m, _, col = recorder.score(sc.settle_s, n_steps, reference_obj=make_reference(sc))
+        m['interruptions'] = _interruptions(events, recorder, col, sc)
         if plot is not None:
             from .nodes.recorder_node import plot_traces
             from .plot import friction_figure, trace_figures
@@ -271,6 +350,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         hops[key[4:]] = {q: float(st[f'{key}_{q}_us']) for q in ('median', 'p99', 'max')
                          if f'{key}_{q}_us' in st}
     m['hop_latency_us'] = hops
+    m['restarts'] = {n: c for n, c in restarts.items() if c}
     if failure:
         m['failure'] = failure
         m['logs'] = log_dir
@@ -279,6 +359,42 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
             os.unlink(os.path.join(log_dir, name))
         os.rmdir(log_dir)
     return m
+
+
+def _interruptions(events, recorder, col, sc):
+    """The restarts of a run with their outage and the tracking recovery."""
+    from .metrics import recovery_time, rms
+    from .units import rad_to_arcsec
+    out = []
+    series = recorder.series() if events else {}
+    t = col['t']
+    err = rad_to_arcsec(col['truth'][:, 0] - col['reference'][:, 0])
+    ends = [e['died_sim_s'] for e in events[1:]] + [float('inf')]
+    for ev, until in zip(events, ends):
+        ev = {k: v for k, v in ev.items() if not k.startswith('_')}
+        name = ev['node']
+        # simulated time of the node's first output after its death
+        idx = sorted(i for i in series.get(OUTPUT_OF[name], {})
+                     if i * sc.ts > ev['died_sim_s'])
+        stream = series.get(OUTPUT_OF[name], {})
+        before = [i for i in stream if i * sc.ts <= ev['died_sim_s']]
+        last = max(before) if before else -1
+        gap = [i for i in idx if i > last]
+        ev['back_sim_s'] = gap[0] * sc.ts if gap else None
+        ev['missing_samples'] = (gap[0] - last - 1) if gap else None
+        pre = (t >= sc.settle_s) & (t < ev['died_sim_s'])
+        nominal = rms(err[pre]) if pre.any() else float('nan')
+        ev['error_rms_before_arcsec'] = nominal
+        if ev['back_sim_s'] is not None and math.isfinite(nominal):
+            during = (t >= ev['died_sim_s']) & (t < ev['back_sim_s'] + 0.5)
+            ev['error_max_during_arcsec'] = (float(np.max(np.abs(err[during])))
+                                             if during.any() else 0.0)
+            upto = t < until                     # up to the next fault
+            ev['recovery_s'] = recovery_time(t[upto], err[upto], ev['back_sim_s'], nominal)
+        else:
+            ev['recovery_s'] = None
+        out.append(ev)
+    return out
 
 
 def format_graph_summary(m):
@@ -291,7 +407,14 @@ def format_graph_summary(m):
             f"{m['acceleration_estimate_nrmse']:.3f}, voltage RMS {m['voltage_rms']:.2f} V; "
             f"{m['sim_time_s']:.1f} s simulated in {m['run_wall_time_s']:.1f} s "
             f"({m['achieved_rate_hz']:.0f} samples/s), late {m['late_commands']}, "
-            f"missed {m['missed_commands']}")
+            f"missed {m['missed_commands']}" + ''.join(
+                f"; {ev['node']} died at {ev['died_sim_s']:.2f} s, back at "
+                f"{_fmt(ev.get('back_sim_s'))} s, tracking recovered in "
+                f"{_fmt(ev.get('recovery_s'))} s" for ev in m.get('interruptions', [])))
+
+
+def _fmt(x):
+    return 'never' if x is None else f'{x:.2f}'
 
 
 def main(argv=None):
@@ -305,6 +428,12 @@ def main(argv=None):
     ap.add_argument('--record', metavar='FILE.mcap',
                     help='record every topic to MCAP (ROS 2 encoding); with --reference '
                          "both, '-sine'/'-slope' is inserted before the suffix")
+    ap.add_argument('--fault', action='append', default=[], metavar='NODE@T',
+                    help='kill NODE (plant, observer, controller) with SIGKILL when the '
+                         'simulation reaches T s; repeatable')
+    ap.add_argument('--no-respawn', action='store_true',
+                    help='end the run when a node dies (default: restart observer or '
+                         'controller and report the interruption)')
     ap.add_argument('--container', action='store_true',
                     help='the three nodes in one process (composition), one executor')
     args = ap.parse_args(argv)
@@ -316,6 +445,16 @@ def main(argv=None):
     args.set = extra + args.set
     try:
         sc = scenario_from_args(args)
+        faults = []
+        for item in args.fault:
+            name, sep, when = item.partition('@')
+            if not sep or name not in NODES:
+                raise ConfigError(f'--fault expects NODE@T with NODE one of '
+                                  f'{", ".join(NODES)}, got {item!r}')
+            try:
+                faults.append((name, float(when)))
+            except ValueError:
+                raise ConfigError(f'--fault: T must be a number of seconds, got {when!r}')
     except ConfigError as exc:
         print(f'lamost-mount-launch: {exc}', file=sys.stderr)
         return 2
@@ -334,7 +473,7 @@ def main(argv=None):
             record = f'{stem}-{ref}{ext or ".mcap"}'
         m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
                       progress=not args.quiet, container=args.container, record=record,
-                      plot=args.plot)
+                      plot=args.plot, faults=faults, respawn=not args.no_respawn)
         print(format_graph_summary(m), flush=True)
         results.append(m)
         if 'failure' in m or m.get('interrupted'):

@@ -18,6 +18,8 @@ def nrmse(estimate, truth):
     """RMS(estimate - truth) / RMS(truth)."""
     estimate = np.asarray(estimate, dtype=float)
     truth = np.asarray(truth, dtype=float)
+    known = np.isfinite(estimate)            # samples without an estimate (node down)
+    estimate, truth = estimate[known], truth[known]
     denom = rms(truth)
     return rms(estimate - truth) / denom if denom > 0 else float('nan')
 
@@ -48,3 +50,31 @@ def compute_metrics(t, error, d_true, d_hat, acc_true, acc_hat, voltage, settle_
 
 def all_finite(metrics):
     return all(math.isfinite(v) for v in metrics.values() if isinstance(v, float))
+
+
+def recovery_time(t, error, t_from, nominal_rms, window_s=0.2, factor=2.0):
+    """Seconds after ``t_from`` until the tracking error is back to nominal.
+
+    The error is cut into windows of ``window_s`` from t_from on; the result is
+    the end of the last window whose RMS exceeds factor * nominal_rms, minus
+    t_from (0.0 if none does), or None if the final window still exceeds it
+    (not recovered by the end of the run). error and nominal_rms in one unit."""
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(error, dtype=float)
+    limit = factor * float(nominal_rms)
+    last_bad = None
+    start = float(t_from)
+    end_t = float(t[-1]) if t.size else start
+    n_win = int(math.floor((end_t - start) / window_s))
+    if n_win < 1:
+        return None
+    for i in range(n_win):
+        a, b = start + i * window_s, start + (i + 1) * window_s
+        w = (t >= a) & (t < b)
+        if np.any(w) and rms(e[w]) > limit:
+            last_bad = i
+    if last_bad is None:
+        return 0.0
+    if last_bad == n_win - 1:
+        return None
+    return (last_bad + 1) * window_s

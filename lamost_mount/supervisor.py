@@ -13,8 +13,14 @@ observer estimate):
 
 * realtime: k - j > timeout_periods;
 * lockstep: the plant re-sent sample k twice (its watchdog saw no command for
-  2 x 0.25 s wall) and no estimate for k came: time is frozen there, so the
-  re-sends are the timeout (one re-send can be a loaded machine).
+  2 x 0.25 s wall) and no estimate came in between: time is frozen there, so
+  the re-sends are the timeout (one re-send can be a loaded machine).
+
+Recovery: realtime, ``recovery_periods`` estimates in a row for the current
+sample (k - 1 or later); lockstep, ``recovery_periods`` estimates of samples
+after the one the degraded law took over at (the restarted observer has run
+that long). In lockstep the controller then waits for the estimate of the
+current sample again, so the plant waits while the observer catches up.
 
 Only after the first estimate: before it the controller waits (start-up).
 Until the timeout the plant holds the last command (zero-order hold).
@@ -52,6 +58,7 @@ class ObserverWatch:
         self.exits = 0
         self.degraded_samples = 0
         self.resends = 0
+        self.entry_k = None
 
     RESENDS = 2                # lockstep: re-sends of one sample that mean stale
 
@@ -72,6 +79,7 @@ class ObserverWatch:
                 self.degraded = True
                 self.entries += 1
                 self.fresh = 0
+                self.entry_k = k
         if self.degraded and not resent:
             self.degraded_samples += 1
         return self.degraded
@@ -80,9 +88,13 @@ class ObserverWatch:
         """An estimate for sample k arrived; returns True if it recovered now."""
         if self.last_state is None or k > self.last_state:
             self.last_state = k
+            self.resends = 0                    # the observer makes progress
         if not self.degraded:
             return False
-        fresh = self.last_encoder is None or k >= self.last_encoder - 1
+        if self.lockstep:
+            fresh = k > self.entry_k
+        else:
+            fresh = self.last_encoder is None or k >= self.last_encoder - 1
         self.fresh = self.fresh + 1 if fresh else 0
         if self.fresh >= self.recovery:
             self.degraded = False

@@ -219,22 +219,23 @@ def joint_sample(msg):
 
 # ----------------------------------------------------------------------- latency
 class HopLatency:
-    """Per-hop topic latency of one input: DDS received - source timestamp [us].
+    """Per-hop topic latency of one input: DDS received - source timestamp [us],
+    over the last 100 000 samples.
 
     Both stamps come from the middleware's MessageInfo (system clock, the same
     on one host), so this is the publish-to-take latency of that topic."""
 
-    def __init__(self, cap=1_000_000):
-        self.samples = []
-        self.cap = cap
+    def __init__(self, window=100_000):
+        # the last ``window`` samples (bounded memory in long runs: soak test)
+        from collections import deque
+        self.samples = deque(maxlen=window)
 
     def add(self, info):
         try:
             dt = (info['received_timestamp'] - info['source_timestamp']) / 1000.0
         except (KeyError, TypeError):
             return
-        if len(self.samples) < self.cap:
-            self.samples.append(dt)
+        self.samples.append(dt)
 
     def summary(self, prefix):
         if not self.samples:

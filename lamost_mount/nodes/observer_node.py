@@ -72,7 +72,7 @@ class ObserverNode(Node):
         self.hop = HopLatency()              # /mount/encoder publish -> take
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
                           voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0,
-                          rejected_absurd=0, injected_encoder_losses=0)
+                          rejected_absurd=0, injected_encoder_losses=0, resyncs=0)
         self.pos_limit = arcsec_to_rad(sc.encoder_position_limit_arcsec)
         self.speed_limit = arcsec_to_rad(sc.encoder_speed_limit_arcsec_s)
         self.last_meas = None            # (index, position) of the last accepted sample
@@ -226,7 +226,10 @@ class ObserverNode(Node):
             first = idx if self.last_idx is None else self.last_idx
             if not self.realtime:                   # lockstep: wait for every voltage
                 needed = range(first, idx + 1 if comp else idx)
-                if any(j not in self.applied for j in needed):
+                missing = [j for j in needed if j not in self.applied]
+                if missing and self._lost_voltage(missing[0]):
+                    continue                        # resynchronised: start again
+                if missing:
                     return
             if idx - first > 1:
                 self.stats['gaps'] += 1
@@ -249,6 +252,22 @@ class ObserverNode(Node):
             self.cache = (out_idx, est)
             self._publish(out_idx, est)
 
+    def _lost_voltage(self, j):
+        """Lockstep: voltage j can no longer come (a newer one is known: the loop ran
+        on without this observer, e.g. it was restarted while the controller drove
+        on its degraded law). Start again from the newest encoder sample."""
+        if not any(i > j for i in self.applied):
+            return False
+        newest = max(self.pending)
+        self.pending = {newest: self.pending[newest]}
+        self.obs.reset()
+        self.last_idx = None
+        self.link_k = None
+        self.stats['resyncs'] += 1
+        self.get_logger().warn(f'voltage of sample {j} lost: restarting the estimate at '
+                               f'sample {newest}')
+        return True
+
     def _process_link(self):
         """Lockstep with an encoder-path link: the offline simulator's lagged observer.
 
@@ -260,7 +279,10 @@ class ObserverNode(Node):
         while self.pending:
             m = min(self.pending)
             first = m if self.link_k is None else self.link_k + 1
-            if any(j not in self.applied for j in range(max(0, first - d - 1), m)):
+            missing = [j for j in range(max(0, first - d - 1), m) if j not in self.applied]
+            if missing and self._lost_voltage(missing[0]):
+                continue
+            if missing:
                 return                               # wait for the voltages
             sample = self.pending.pop(m)
             for i in range(first, m + 1):

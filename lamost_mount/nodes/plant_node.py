@@ -78,9 +78,10 @@ class PlantNode(Node):
         self.safe_state = False              # realtime watchdog tripped
         self._published = -1                 # realtime: newest sample published
         self._pub_ns = {}                    # sample -> monotonic ns of its encoder publish
-        self._latency_us = []                # encoder publish -> command arrival, per sample
+        # encoder publish -> command arrival, per sample: the last 100 000 (bounded)
+        self._latency_us = deque(maxlen=100_000)
         self.hop = HopLatency()              # /mount/drive_voltage publish -> take
-        self._received = set()
+        self._answered = 0                   # realtime: samples answered (in order)
         self._wall_start = None
         self._wall_end = None
         self._last_progress = (0, time.monotonic())
@@ -165,7 +166,7 @@ class PlantNode(Node):
 
     def _note_latency(self, idx):
         t = self._pub_ns.pop(idx, None)
-        if t is not None and len(self._latency_us) < 1_000_000:
+        if t is not None:
             self._latency_us.append((time.monotonic_ns() - t) / 1000.0)
         if len(self._pub_ns) > 2000:                 # samples never answered
             for key in sorted(self._pub_ns)[:1000]:
@@ -212,9 +213,7 @@ class PlantNode(Node):
             if latest is not None and idx <= latest[0]:
                 self.stats['rejected_stale'] += 1
                 return
-            self._received.add(idx)
-            self._latest = (idx, u)
-            self._note_latency(idx)
+            self._answer_rt(idx, u)
             return
         if self.finished or not self.started:
             return
@@ -315,17 +314,20 @@ class PlantNode(Node):
             if latest is not None and idx <= latest[0]:
                 self.stats['rejected_stale'] += 1
                 continue
-            self._received.add(idx)
-            self._latest = (idx, u)
-            self._note_latency(idx)
+            self._answer_rt(idx, u)
+
+    def _answer_rt(self, idx, u):
+        if idx < self.n_steps - 1:
+            self._answered += 1              # indices only increase: each one once
+        self._latest = (idx, u)
+        self._note_latency(idx)
 
     # ------------------------------------------------------------------ end
     def _finish(self):
         self.finished = True
         self._wall_end = time.monotonic()
-        answered = set(self._received) if self.realtime else set(range(self.n_steps))
-        self.stats['missed_commands'] = sum(1 for j in range(self.n_steps - 1)
-                                            if j not in answered)
+        self.stats['missed_commands'] = (self.n_steps - 1 - self._answered
+                                         if self.realtime else 0)
         self.get_logger().info(f'finished {self.n_steps} samples: {self.stats}')
         self._publish_diagnostics()
 

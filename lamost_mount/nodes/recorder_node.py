@@ -101,9 +101,17 @@ class RecorderNode(Node):
             out[key] = table
         return out
 
-    def score(self, settle_s, n_expected=None):
-        """Metrics over the samples present on every recorded topic."""
+    def score(self, settle_s, n_expected=None, reference_obj=None):
+        """Metrics over the samples present on every recorded topic.
+
+        With ``reference_obj`` (the scenario's reference), samples the
+        controller did not answer (it was dead) are scored against it too."""
         s = self.series()
+        if reference_obj is not None:
+            for i in s['truth']:
+                if i not in s['reference']:
+                    r = reference_obj.derivatives(i * self.sclock.ts)
+                    s['reference'][i] = (r[0], r[2], 0.0, r[1])
         common = set(s['truth'])
         for key, table in s.items():
             if key != 'observer_state':

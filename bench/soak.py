@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Soak run: the realtime graph for a long time; memory and late-command rate per interval.
+
+    python bench/soak.py [--duration 600] [--rate 1000] [--interval 30] [--json out.json]
+
+Every interval it reads each node's resident memory (/proc/PID/status VmRSS)
+and the plant's late / missed command counters (from /diagnostics) and
+prints one row; at the end the growth of memory and of the late rate between
+the first and the second half of the run (linear fit slope per minute).
+The launcher's own recorder keeps every sample for scoring: its memory is
+not a node's and is not reported.
+"""
+import argparse
+import json
+import time
+
+import numpy as np
+
+from lamost_mount.launch import run_graph
+from lamost_mount.scenario import Scenario
+
+
+def rss_kib(pid):
+    try:
+        with open(f'/proc/{pid}/status', encoding='ascii') as fh:
+            for line in fh:
+                if line.startswith('VmRSS:'):
+                    return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--duration', type=float, default=600.0)
+    ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--interval', type=float, default=30.0)
+    ap.add_argument('--json')
+    args = ap.parse_args()
+    sc = Scenario(mode='realtime', rate_hz=args.rate, duration_s=args.duration,
+                  settle_s=min(5.0, args.duration / 2))
+    rows = []
+    state = {'next': time.monotonic() + args.interval, 't0': time.monotonic()}
+
+    def monitor(graph, recorder):
+        now = time.monotonic()
+        if now < state['next']:
+            return
+        state['next'] += args.interval
+        st = recorder.plant_status()
+        row = {'wall_s': now - state['t0'],
+               'sample': int(st.get('sample', 0)),
+               'late_commands': int(st.get('late_commands', 0)),
+               'late_ticks': int(st.get('late_ticks', 0)),
+               'rss_kib': {n: rss_kib(p.pid) for n, p in graph.procs.items()}}
+        if rows:
+            prev = rows[-1]
+            ds = max(1, row['sample'] - prev['sample'])
+            row['late_rate'] = (row['late_commands'] - prev['late_commands']) / ds
+        rows.append(row)
+        print(f"{row['wall_s']:7.1f} s  sample {row['sample']:7d}  late rate "
+              f"{100 * row.get('late_rate', float('nan')):5.1f} %  RSS "
+              + ', '.join(f'{n} {v / 1024:.1f} MiB' for n, v in row['rss_kib'].items()
+                          if v is not None), flush=True)
+
+    m = run_graph(sc, progress=False, monitor=monitor)
+    out = {'rows': rows, 'duration_s': args.duration, 'rate_hz': args.rate,
+           'late_commands': m.get('late_commands'), 'missed_commands': m.get('missed_commands'),
+           'failure': m.get('failure')}
+    if len(rows) >= 4:
+        t = np.array([r['wall_s'] for r in rows[1:]]) / 60.0
+        for n in rows[0]['rss_kib']:
+            v = np.array([r['rss_kib'][n] for r in rows[1:]], dtype=float) / 1024.0
+            slope = float(np.polyfit(t, v, 1)[0])
+            out[f'rss_{n}_first_mib'], out[f'rss_{n}_last_mib'] = float(v[0]), float(v[-1])
+            out[f'rss_{n}_slope_mib_per_min'] = slope
+            print(f'{n}: RSS {v[0]:.1f} -> {v[-1]:.1f} MiB, slope {slope:+.3f} MiB/min')
+        lr = np.array([r['late_rate'] for r in rows[1:]])
+        half = len(lr) // 2
+        out['late_rate_first_half'] = float(np.mean(lr[:half]))
+        out['late_rate_second_half'] = float(np.mean(lr[half:]))
+        out['late_rate_slope_per_min'] = float(np.polyfit(t, lr, 1)[0])
+        print(f"late-command rate: first half {100 * out['late_rate_first_half']:.1f} %, "
+              f"second half {100 * out['late_rate_second_half']:.1f} %, slope "
+              f"{100 * out['late_rate_slope_per_min']:+.3f} %/min")
+    print(f"run: late {m.get('late_commands')}, missed {m.get('missed_commands')}, "
+          f"failure {m.get('failure')}")
+    if args.json:
+        with open(args.json, 'w', encoding='utf-8') as fh:
+            json.dump(out, fh, indent=2)
+            fh.write('\n')
+
+
+if __name__ == '__main__':
+    main()
