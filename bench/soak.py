@@ -69,13 +69,21 @@ def main():
            'late_commands': m.get('late_commands'), 'missed_commands': m.get('missed_commands'),
            'failure': m.get('failure')}
     if len(rows) >= 4:
+        # the nodes' latency windows (100 000 samples) fill in the first 100 s at
+        # 1 kHz: growth is judged on the second half of the run
+        half_rows = [r for r in rows if r['wall_s'] >= rows[-1]['wall_s'] / 2]
+        th = np.array([r['wall_s'] for r in half_rows]) / 60.0
         t = np.array([r['wall_s'] for r in rows[1:]]) / 60.0
         for n in rows[0]['rss_kib']:
-            v = np.array([r['rss_kib'][n] for r in rows[1:]], dtype=float) / 1024.0
-            slope = float(np.polyfit(t, v, 1)[0])
+            v = np.array([r['rss_kib'][n] for r in rows], dtype=float) / 1024.0
+            vh = np.array([r['rss_kib'][n] for r in half_rows], dtype=float) / 1024.0
+            slope = float(np.polyfit(th, vh, 1)[0])
             out[f'rss_{n}_first_mib'], out[f'rss_{n}_last_mib'] = float(v[0]), float(v[-1])
-            out[f'rss_{n}_slope_mib_per_min'] = slope
-            print(f'{n}: RSS {v[0]:.1f} -> {v[-1]:.1f} MiB, slope {slope:+.3f} MiB/min')
+            out[f'rss_{n}_half_mib'] = float(vh[0])
+            out[f'rss_{n}_second_half_slope_mib_per_min'] = slope
+            print(f'{n}: RSS {v[0]:.1f} MiB at {rows[0]["wall_s"]:.0f} s, {vh[0]:.1f} MiB at '
+                  f'{half_rows[0]["wall_s"]:.0f} s, {v[-1]:.1f} MiB at the end; second-half '
+                  f'slope {slope:+.3f} MiB/min')
         lr = np.array([r['late_rate'] for r in rows[1:]])
         half = len(lr) // 2
         out['late_rate_first_half'] = float(np.mean(lr[:half]))

@@ -69,6 +69,10 @@ plant:
     command_timeout_periods: 20
     # a command beyond factor * voltage_limit is refused as absurd (below it is clamped); a finite number in [1.0, 1000000.0]
     absurd_command_factor: 10.0
+    # the plant saves its whole state here every checkpoint_every samples; if the file exists at start-up it resumes from it (a restarted plant node, see launch.py); '' off; a string
+    checkpoint_file: ''
+    # samples between two checkpoints [samples]; an integer in [1, 1000000]
+    checkpoint_every: 100
     # /clock is published every clock_every samples [samples]; an integer in [1, 100000]
     clock_every: 1
     # load position at t = 0 [arcsec]; a finite number in [-1300000.0, 1300000.0]

@@ -10,7 +10,9 @@
    mean], copper loss [W], disturbance-estimate nrmse - mean and spread.
    Robustness at 1 kHz, 0.001": one sample of command delay (with and without
    compensation), plant/model mismatch (J +20 %, Kt -10 %, R +30 %), a 10 Hz
-   structural mode.
+   structural mode; faults (link.py / supervisor.py): 10 % command loss, 2 ms
+   command delay, both, 10 % encoder loss + 2 ms, a 1 s observer outage with
+   each degraded law.
 2. Graph check: the 1 kHz default scenario through the ROS graph, lockstep and
    realtime, against the offline number.
 3. Loop timing: lockstep simulated-seconds per wall-second, realtime late and
@@ -18,6 +20,9 @@
    publish -> command at the plant) and per-hop topic latency (DDS source ->
    received, per input) as median / p99 / max, CPU per node; the same at 1 kHz
    with the three nodes in one process (--container).
+4. Faults in the graph: a node killed and restarted by the launcher (lockstep,
+   each node; realtime 250 Hz, the controller) with the interruption and the
+   tracking recovery time, and realtime 250 Hz with 10 % command loss + 2 ms.
 Writes bench/results.json and bench/results.md (--out) and shows progress.
 """
 import argparse
@@ -54,6 +59,18 @@ ROBUSTNESS = (
     ('mismatch J +20 %, Kt -10 %, R +30 %', {'mismatch_J': 1.2, 'mismatch_Kt': 0.9,
                                              'mismatch_R': 1.3}),
     ('10 Hz structural mode (30 % of J_load, zeta 0.02)', {'structural_mode_hz': 10.0}),
+    ('10 % command loss', {'command_drop_probability': 0.1}),
+    ('2 ms command delay', {'command_extra_delay_s': 0.002}),
+    ('10 % command loss + 2 ms delay', {'command_drop_probability': 0.1,
+                                        'command_extra_delay_s': 0.002}),
+    ('10 % encoder loss + 2 ms delay', {'encoder_drop_probability': 0.1,
+                                        'encoder_extra_delay_s': 0.002}),
+    ('observer out 1 s from t = 2.5 s, degraded law levant',
+     {'observer_outage_start_s': 2.5, 'observer_outage_s': 1.0}),
+    ('observer out 1 s from t = 2.5 s, degraded law pid',
+     {'observer_outage_start_s': 2.5, 'observer_outage_s': 1.0, 'degraded_law': 'pid'}),
+    ('observer out 1 s from t = 2.5 s, degraded law zero (0 V)',
+     {'observer_outage_start_s': 2.5, 'observer_outage_s': 1.0, 'degraded_law': 'zero'}),
 )
 
 
@@ -157,6 +174,20 @@ def markdown(results):
         for g in results['graph']:
             lines.append(f"| {g['run']} | {g['rms']:.5f} | {g['max']:.5f} | "
                          f"{g['speed']:.2f} | {g['late']} | {g['missed']} |")
+    if results.get('faults'):
+        def f(x, d=2):
+            return '–' if x is None else (f'{x:.{d}f}' if isinstance(x, float) else str(x))
+        lines += ['', '**faults in the graph** (sine; recovery = time after the node is back '
+                  'until the 0.2 s-window error RMS stays within 2× its level before the fault)',
+                  '', '| run | RMS ″ | max ″ | back at s | samples without it | max ″ while out '
+                  '| recovery s | degraded cmds | safe-state entries | commands lost |',
+                  '|---|---|---|---|---|---|---|---|---|---|']
+        for g in results['faults']:
+            lines.append(f"| {g['run']} | {f(g['rms'], 5)} | {f(g['max'], 4)} | "
+                         f"{f(g['back_s'], 3)} | {f(g['missing'])} | {f(g['max_during'], 4)} | "
+                         f"{f(g['recovery_s'])} | {g['degraded_commands']} | "
+                         f"{g['safe_state_entries']} | {g['lost_commands']} |"
+                         + (f" FAILED: {g['failure']}" if g['failure'] else ''))
     return '\n'.join(lines) + '\n'
 
 
@@ -183,6 +214,36 @@ def timing(duration, settle):
             print(f'  timing: {label} {tag}', file=sys.stderr, flush=True)
             m = run_graph(sc.replace(**over), progress=False, container=container)
             rows.append(_timing_row(f'{label} {tag}', m))
+    return rows
+
+
+def graph_faults(duration=8.0, settle=2.0):
+    """Part 4: node restarts and lossy transport through the real graph."""
+    from .launch import run_graph
+    rows = []
+    lock = Scenario(duration_s=duration, settle_s=settle)
+    rt = Scenario(mode='realtime', rate_hz=250.0, delay_compensation=True,
+                  duration_s=duration + 4.0, settle_s=settle, command_timeout_periods=5)
+    cases = [(f'lockstep 1 kHz, {n} killed at 4 s', lock, [(n, 4.0)])
+             for n in ('plant', 'observer', 'controller')]
+    cases += [('realtime 250 Hz + comp., nominal', rt, []),
+              ('realtime 250 Hz + comp., controller killed at 5 s', rt, [('controller', 5.0)]),
+              ('realtime 250 Hz + comp., 10 % command loss + 2 ms', rt.replace(
+                  command_drop_probability=0.1, command_extra_delay_s=0.002), [])]
+    for label, sc, faults in cases:
+        print(f'  faults: {label}', file=sys.stderr, flush=True)
+        m = run_graph(sc, progress=False, faults=faults)
+        ev = (m.get('interruptions') or [{}])[0]
+        rows.append({'run': label, 'rms': m.get('position_error_rms_arcsec', float('nan')),
+                     'max': m.get('position_error_max_arcsec', float('nan')),
+                     'failure': m.get('failure'),
+                     'back_s': ev.get('back_sim_s'), 'missing': ev.get('missing_samples'),
+                     'max_during': ev.get('error_max_during_arcsec'),
+                     'recovery_s': ev.get('recovery_s'),
+                     'rms_before': ev.get('error_rms_before_arcsec'),
+                     'degraded_commands': m.get('degraded_commands', 0),
+                     'safe_state_entries': m.get('safe_state_entries', 0),
+                     'lost_commands': m.get('injected_command_losses', 0)})
     return rows
 
 
@@ -246,6 +307,7 @@ def main(argv=None):
                 'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
                 'late': m['late_commands'], 'missed': m['missed_commands']})
         results['timing'] = timing(duration if quick else 10.0, settle)
+        results['faults'] = graph_faults()
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, 'results.json'), 'w', encoding='utf-8') as fh:
         json.dump(results, fh, indent=1, sort_keys=True)

@@ -7,15 +7,17 @@ for discovery by polling the graph, runs for the scenario's duration (or until
 Ctrl-C), shows progress, stops every node (SIGINT, then SIGTERM, then SIGKILL;
 children also get SIGTERM if the launcher itself dies) and prints the metrics.
 
-Node failures: a dead observer or controller is restarted (at most
-MAX_RESTARTS times per node; ``--no-respawn`` ends the run instead) and the
-run goes on; the metrics list every interruption (``interruptions``: node,
+Node failures: a dead node is restarted (at most MAX_RESTARTS times per
+node; ``--no-respawn`` ends the run instead) and the run goes on - the plant
+resumes from its checkpoint (plant_node.py, saved in the run's log
+directory), the observer and the controller start fresh; the metrics list every interruption (``interruptions``: node,
 exit code, simulated and wall time of the death, of the restart and of the
 node's first output after it) and the time the tracking error took to come
-back to its level before the fault (``recovery_s``, metrics.recovery_time).
+back within its range before the fault (``recovery_s``: until every 0.2 s
+window's RMS is below 1.5 x the worst window before; metrics.recovery_time).
 ``--fault NODE@T`` kills NODE (SIGKILL) when the simulation reaches T s, to
-study exactly that. The plant owns the simulated mount and its time: if it
-dies the run ends (reported), as a real drive's power loss would.
+study exactly that. A plant that dies before its first checkpoint ends the
+run (reported).
 
 Usage: ``lamost-mount-launch --mode lockstep --reference sine --duration 20``
 (also ``python -m lamost_mount.launch``).
@@ -39,10 +41,10 @@ from .sim import build_parser, scenario_from_args
 
 NODES = ('plant', 'observer', 'controller')
 DISCOVERY_TIMEOUT_S = 30.0
-RESPAWNABLE = ('observer', 'controller')
+RESPAWNABLE = ('plant', 'observer', 'controller')
 MAX_RESTARTS = 5
 #: the topic each node publishes per sample (its first output after a restart)
-OUTPUT_OF = {'observer': 'observer_state', 'controller': 'reference'}
+OUTPUT_OF = {'plant': 'truth', 'observer': 'observer_state', 'controller': 'reference'}
 
 
 def _pdeathsig():
@@ -64,10 +66,12 @@ def node_command(name, params_file, extra=()):
 class Graph:
     """The three node processes of a run and their shutdown."""
 
-    def __init__(self, params_file, env, log_dir, names=NODES, extra=()):
+    def __init__(self, params_file, env, log_dir, names=NODES, extra=(), prefix=None):
         self.procs = {}
         self.logs = {}
         self._spec = (params_file, env, tuple(extra))
+        #: {node: argv prefix}, e.g. ['ip', 'netns', 'exec', 'A'] (multi-host test)
+        self.prefix = dict(prefix or {})
         for name in names:
             self.logs[name] = open(os.path.join(log_dir, f'{name}.log'), 'wb')
             self._start(name)
@@ -75,7 +79,8 @@ class Graph:
     def _start(self, name):
         params_file, env, extra = self._spec
         self.procs[name] = subprocess.Popen(
-            node_command(name, params_file, extra), env=env, stdout=self.logs[name],
+            [*self.prefix.get(name, ()), *node_command(name, params_file, extra)], env=env,
+            stdout=self.logs[name],
             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             start_new_session=True, preexec_fn=_pdeathsig)
 
@@ -157,12 +162,14 @@ def wait_for_graph(node, procs, timeout=DISCOVERY_TIMEOUT_S):
 
 def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
               container=False, record=None, plot=None, faults=(), respawn=True,
-              monitor=None):
+              monitor=None, node_prefix=None):
     """Run the node graph on scenario ``sc``; return the metrics dict.
 
     ``faults``: (node, simulated time [s]) pairs: SIGKILL the node then.
     ``respawn``: restart a dead observer / controller and go on.
-    ``monitor(graph, recorder)``: called every 50 ms while the run goes on."""
+    ``monitor(graph, recorder)``: called every 50 ms while the run goes on.
+    ``node_prefix``: {node: argv prefix} to start a node elsewhere (another
+    network namespace in the multi-host test)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -182,8 +189,10 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     own_logs = log_dir is None
     log_dir = log_dir or tempfile.mkdtemp(prefix='lamost_mount_')
     params_file = os.path.join(log_dir, 'params.yaml')
+    checkpoint = os.path.join(log_dir, 'plant.ckpt')
     with open(params_file, 'w', encoding='utf-8') as fh:
-        fh.write(to_param_file(sc, with_comments=False))
+        run_sc = sc.replace(checkpoint_file=checkpoint) if respawn and not container else sc
+        fh.write(to_param_file(run_sc, with_comments=False))
     n_steps = int(round(sc.duration_s * sc.rate_hz))
     if timeout_s is None:
         timeout_s = 60.0 + (sc.duration_s * 20.0 if sc.mode == 'lockstep'
@@ -205,7 +214,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     spin = threading.Thread(target=_spin, daemon=True)
     spin.start()
     graph = Graph(params_file, env, log_dir,
-                  names=('container',) if container else NODES)
+                  names=('container',) if container else NODES, prefix=node_prefix)
     wall0 = time.monotonic()
     interrupted = False
     failure = None
@@ -249,12 +258,12 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
             dead = graph.dead()
             if dead and finished_at is None:
                 bad = {n: c for n, c in dead.items()
-                       if not (respawn and n in RESPAWNABLE and restarts[n] < MAX_RESTARTS)}
+                       if not (respawn and n in RESPAWNABLE and restarts[n] < MAX_RESTARTS
+                               and (n != 'plant' or os.path.exists(checkpoint)))}
                 if bad:
                     failure = f'node(s) exited during the run: {bad}'
-                    if 'plant' in bad:
-                        failure += (' (the plant holds the simulated mount and its time: '
-                                    'the run ends with it)')
+                    if 'plant' in bad and respawn:
+                        failure += ' (the plant died before its first checkpoint)'
                     break
                 for name, code in dead.items():
                     restarts[name] += 1
@@ -351,6 +360,16 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                          if f'{key}_{q}_us' in st}
     m['hop_latency_us'] = hops
     m['restarts'] = {n: c for n, c in restarts.items() if c}
+    m['injected_command_losses'] = int(num('injected_command_losses'))
+    m['safe_state_entries'] = int(num('safe_state_entries'))
+    ctl = recorder_status.get('controller', {})
+    for key in ('degraded_entries', 'degraded_exits', 'degraded_commands'):
+        try:
+            m[key] = int(ctl.get(key, 0))
+        except ValueError:
+            m[key] = 0
+    obs = recorder_status.get('observer', {})
+    m['injected_encoder_losses'] = int(float(obs.get('injected_encoder_losses', 0)))
     if failure:
         m['failure'] = failure
         m['logs'] = log_dir
@@ -363,7 +382,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
 
 def _interruptions(events, recorder, col, sc):
     """The restarts of a run with their outage and the tracking recovery."""
-    from .metrics import recovery_time, rms
+    from .metrics import recovery_time, rms, window_rms
     from .units import rad_to_arcsec
     out = []
     series = recorder.series() if events else {}
@@ -373,24 +392,33 @@ def _interruptions(events, recorder, col, sc):
     for ev, until in zip(events, ends):
         ev = {k: v for k, v in ev.items() if not k.startswith('_')}
         name = ev['node']
-        # simulated time of the node's first output after its death
-        idx = sorted(i for i in series.get(OUTPUT_OF[name], {})
-                     if i * sc.ts > ev['died_sim_s'])
+        # first output of the node after its death (sample indices, not float times)
         stream = series.get(OUTPUT_OF[name], {})
-        before = [i for i in stream if i * sc.ts <= ev['died_sim_s']]
+        died_k = int(round(ev['died_sim_s'] * sc.rate_hz))
+        before = [i for i in stream if i <= died_k]
         last = max(before) if before else -1
-        gap = [i for i in idx if i > last]
+        gap = sorted(i for i in stream if i > last)
         ev['back_sim_s'] = gap[0] * sc.ts if gap else None
         ev['missing_samples'] = (gap[0] - last - 1) if gap else None
         pre = (t >= sc.settle_s) & (t < ev['died_sim_s'])
         nominal = rms(err[pre]) if pre.any() else float('nan')
         ev['error_rms_before_arcsec'] = nominal
-        if ev['back_sim_s'] is not None and math.isfinite(nominal):
+        before_w = window_rms(t, err, sc.settle_s, ev['died_sim_s'])
+        ev['recovery_threshold_arcsec'] = threshold = (1.5 * max(before_w) if before_w
+                                                       else float('nan'))
+        if ev['back_sim_s'] is not None and math.isfinite(threshold):
             during = (t >= ev['died_sim_s']) & (t < ev['back_sim_s'] + 0.5)
             ev['error_max_during_arcsec'] = (float(np.max(np.abs(err[during])))
                                              if during.any() else 0.0)
             upto = t < until                     # up to the next fault
-            ev['recovery_s'] = recovery_time(t[upto], err[upto], ev['back_sim_s'], nominal)
+            ev['recovery_s'] = recovery_time(t[upto], err[upto], ev['back_sim_s'], threshold)
+            # error profile after the node came back: RMS of each 0.5 s window
+            prof = []
+            for i in range(10):
+                w = upto & (t >= ev['back_sim_s'] + 0.5 * i) & (t < ev['back_sim_s'] + 0.5 * (i + 1))
+                if w.any():
+                    prof.append(rms(err[w]))
+            ev['error_rms_after_arcsec'] = prof
         else:
             ev['recovery_s'] = None
         out.append(ev)

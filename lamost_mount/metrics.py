@@ -52,29 +52,36 @@ def all_finite(metrics):
     return all(math.isfinite(v) for v in metrics.values() if isinstance(v, float))
 
 
-def recovery_time(t, error, t_from, nominal_rms, window_s=0.2, factor=2.0):
-    """Seconds after ``t_from`` until the tracking error is back to nominal.
-
-    The error is cut into windows of ``window_s`` from t_from on; the result is
-    the end of the last window whose RMS exceeds factor * nominal_rms, minus
-    t_from (0.0 if none does), or None if the final window still exceeds it
-    (not recovered by the end of the run). error and nominal_rms in one unit."""
+def window_rms(t, error, start, end, window_s=0.2):
+    """RMS of each whole window of ``window_s`` in [start, end)."""
     t = np.asarray(t, dtype=float)
     e = np.asarray(error, dtype=float)
-    limit = factor * float(nominal_rms)
-    last_bad = None
-    start = float(t_from)
-    end_t = float(t[-1]) if t.size else start
-    n_win = int(math.floor((end_t - start) / window_s))
-    if n_win < 1:
+    out = []
+    a = float(start)
+    while a + window_s <= end + 1e-12:
+        w = (t >= a) & (t < a + window_s)
+        if np.any(w):
+            out.append(rms(e[w]))
+        a += window_s
+    return out
+
+
+def recovery_time(t, error, t_from, threshold, window_s=0.2):
+    """Seconds after ``t_from`` until the tracking error is back within ``threshold``.
+
+    The error is cut into windows of ``window_s`` from t_from on; the result is
+    the end of the last window whose RMS exceeds threshold, minus t_from (0.0
+    if none does), or None if the final window still exceeds it (not recovered
+    by the end of the run). The launcher's threshold is 1.5 x the worst window
+    before the fault: "back within what it was before". One unit throughout."""
+    t = np.asarray(t, dtype=float)
+    end_t = float(t[-1]) + (t[1] - t[0] if t.size > 1 else 0.0) if t.size else t_from
+    wins = window_rms(t, error, t_from, end_t, window_s)
+    if not wins:
         return None
-    for i in range(n_win):
-        a, b = start + i * window_s, start + (i + 1) * window_s
-        w = (t >= a) & (t < b)
-        if np.any(w) and rms(e[w]) > limit:
-            last_bad = i
-    if last_bad is None:
+    bad = [i for i, v in enumerate(wins) if v > threshold]
+    if not bad:
         return 0.0
-    if last_bad == n_win - 1:
+    if bad[-1] == len(wins) - 1:
         return None
-    return (last_bad + 1) * window_s
+    return (bad[-1] + 1) * window_s

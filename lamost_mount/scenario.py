@@ -50,6 +50,8 @@ class Param:
             return 'one of ' + ', '.join(repr(c) for c in self.choices)
         if self.kind is bool:
             return 'true or false'
+        if self.kind is str:
+            return 'a string'
         lo = '-inf' if self.lo is None else repr(self.lo)
         hi = 'inf' if self.hi is None else repr(self.hi)
         left = '(' if (self.lo is None or self.lo_open) else '['
@@ -172,6 +174,12 @@ PARAMS = (
     _p('absurd_command_factor', PLANT, 10.0,
        'a command beyond factor * voltage_limit is refused as absurd (below it is clamped)',
        '', lo=1.0, hi=1.0e6),
+    _p('checkpoint_file', PLANT, '',
+       "the plant saves its whole state here every checkpoint_every samples; if the file "
+       "exists at start-up it resumes from it (a restarted plant node, see launch.py); '' "
+       'off'),
+    _p('checkpoint_every', PLANT, 100, 'samples between two checkpoints', 'samples', lo=1,
+       hi=1000000),
     _p('clock_every', PLANT, 1, '/clock is published every clock_every samples', 'samples',
        lo=1, hi=100000),
     _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',

@@ -11,18 +11,23 @@ nominal law takes over. Plain classes, explicit sample index, no ROS.
 Staleness (sample index k of the newest encoder sample, j of the newest
 observer estimate):
 
-* realtime: k - j > timeout_periods;
+* realtime: k - j > timeout_periods and no estimate was received for
+  timeout_periods sample periods of wall time (the second condition keeps a
+  controller that is itself behind on its queues - a restarted process
+  warming up - from calling a live observer stale);
 * lockstep: the plant re-sent sample k twice (its watchdog saw no command for
   2 x 0.25 s wall) and no estimate came in between: time is frozen there, so
   the re-sends are the timeout (one re-send can be a loaded machine).
 
-Recovery: realtime, ``recovery_periods`` estimates in a row for the current
-sample (k - 1 or later); lockstep, ``recovery_periods`` estimates of samples
+Recovery: realtime, ``recovery_periods`` estimates in a row that are not
+stale by the same rule (k - j <= timeout_periods); lockstep, ``recovery_periods`` estimates of samples
 after the one the degraded law took over at (the restarted observer has run
 that long). In lockstep the controller then waits for the estimate of the
 current sample again, so the plant waits while the observer catches up.
 
-Only after the first estimate: before it the controller waits (start-up).
+The watch arms after ``recovery_periods`` estimates (a controller process
+starting up, or restarted, first sees the observer work): before that the
+controller only waits for estimates (and the plant's own watchdog acts).
 Until the timeout the plant holds the last command (zero-order hold).
 
 Measured (offline, default scenario, sine, 2 s observer outage at t = 6 s,
@@ -44,12 +49,15 @@ Degraded laws (``degraded_law``):
 class ObserverWatch:
     """Decides nominal / degraded from the indices of encoder and estimate samples."""
 
-    def __init__(self, timeout_periods, recovery_periods, lockstep):
+    def __init__(self, timeout_periods, recovery_periods, lockstep, ts=None):
         if timeout_periods < 1 or recovery_periods < 1:
             raise ValueError('watch: timeout_periods and recovery_periods must be >= 1')
         self.timeout = int(timeout_periods)
         self.recovery = int(recovery_periods)
         self.lockstep = bool(lockstep)
+        self.timeout_s = None if ts is None else self.timeout * float(ts)
+        self.last_state_time = None
+        self.seen = 0                           # estimates received (arming)
         self.degraded = False
         self.last_encoder = None
         self.last_state = None
@@ -62,19 +70,23 @@ class ObserverWatch:
 
     RESENDS = 2                # lockstep: re-sends of one sample that mean stale
 
-    def note_encoder(self, k):
-        """Encoder sample k arrived (again if re-sent); returns True if degraded."""
+    def note_encoder(self, k, now=None):
+        """Encoder sample k arrived (again if re-sent) at ``now`` [s, monotonic; None:
+        no wall-time condition]; returns True if degraded."""
         resent = self.last_encoder is not None and k <= self.last_encoder
         if not resent:
             self.last_encoder = k
             self.resends = 0
         elif k == self.last_encoder:
             self.resends += 1
-        if not self.degraded and self.last_state is not None:
+        if not self.degraded and self.seen >= self.recovery:
             if self.lockstep:
                 stale = self.resends >= self.RESENDS and self.last_state < k
             else:
                 stale = k - self.last_state > self.timeout
+                if stale and now is not None and self.timeout_s is not None \
+                        and self.last_state_time is not None:
+                    stale = now - self.last_state_time > self.timeout_s
             if stale:
                 self.degraded = True
                 self.entries += 1
@@ -84,8 +96,10 @@ class ObserverWatch:
             self.degraded_samples += 1
         return self.degraded
 
-    def note_state(self, k):
-        """An estimate for sample k arrived; returns True if it recovered now."""
+    def note_state(self, k, now=None):
+        """An estimate for sample k arrived (at ``now``); returns True if it recovered now."""
+        self.last_state_time = now
+        self.seen += 1
         if self.last_state is None or k > self.last_state:
             self.last_state = k
             self.resends = 0                    # the observer makes progress
@@ -94,7 +108,7 @@ class ObserverWatch:
         if self.lockstep:
             fresh = k > self.entry_k
         else:
-            fresh = self.last_encoder is None or k >= self.last_encoder - 1
+            fresh = self.last_encoder is None or self.last_encoder - k <= self.timeout
         self.fresh = self.fresh + 1 if fresh else 0
         if self.fresh >= self.recovery:
             self.degraded = False

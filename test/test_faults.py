@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from lamost_mount.link import LossyLink, delay_steps
+from lamost_mount.metrics import recovery_time
 from lamost_mount.observer import AdaptiveObserver
 from lamost_mount.plant import MountPlant
 from lamost_mount.scenario import ConfigError, Scenario
@@ -100,6 +101,7 @@ def test_encoder_loss_and_delay_are_absorbed_by_the_observer():
 
 def test_watch_degrades_after_the_timeout_and_recovers_after_fresh_estimates():
     w = ObserverWatch(timeout_periods=5, recovery_periods=3, lockstep=False)
+    assert not any(w.note_encoder(k) for k in range(10))     # not armed: waits
     for k in range(10):
         assert not w.note_encoder(k)
         w.note_state(k)
@@ -112,10 +114,21 @@ def test_watch_degrades_after_the_timeout_and_recovers_after_fresh_estimates():
     assert w.note_state(18) and not w.degraded and w.exits == 1
     # lockstep: frozen time; two re-sends of a sample without its estimate
     ws = ObserverWatch(5, 3, lockstep=True)
-    assert not ws.note_encoder(0)            # before the first estimate: start-up, wait
-    ws.note_state(0)
-    assert not ws.note_encoder(1) and not ws.note_encoder(1)
-    assert ws.note_encoder(1)
+    assert not ws.note_encoder(0)            # before the first estimates: start-up, wait
+    assert not ws.note_encoder(0) and not ws.note_encoder(0)
+    for k in range(3):
+        ws.note_encoder(k)
+        ws.note_state(k)
+    assert not ws.note_encoder(3) and not ws.note_encoder(3)
+    assert ws.note_encoder(3)
+    # realtime with wall time: a controller behind on its own queue (estimates still
+    # arriving) does not call the observer stale
+    wt = ObserverWatch(5, 3, lockstep=False, ts=0.001)
+    for k in range(3):
+        wt.note_encoder(k, now=k * 0.001)
+        wt.note_state(k, now=k * 0.001)
+    assert not wt.note_encoder(20, now=0.004)          # 18 samples ahead, 2 ms since
+    assert wt.note_encoder(21, now=0.010)              # 8 ms without an estimate
 
 
 def outage_errors(law):
@@ -154,3 +167,11 @@ def test_delay_compensation_with_extra_delay_is_refused():
 def test_degraded_law_refuses_unknown_kind():
     with pytest.raises(ValueError):
         DegradedLaw('hold', Scenario())
+
+
+def test_recovery_time_is_the_end_of_the_last_window_above_the_threshold():
+    t = np.arange(0, 5, 0.001)
+    e = np.where(t < 1.3, 10.0, 0.1)
+    assert recovery_time(t, e, 0.0, 1.0) == pytest.approx(1.4)      # window 1.2-1.4
+    assert recovery_time(t, np.full_like(t, 0.1), 0.0, 1.0) == 0.0
+    assert recovery_time(t, np.where(t > 4.5, 10.0, 0.1), 0.0, 1.0) is None

@@ -148,8 +148,10 @@ def test_launcher_exits_zero_and_leaves_nothing(tmp_path, domain):
 
 @pytest.mark.parametrize('how', ['kill_observer', 'sigint', 'sigterm'])
 def test_launcher_shutdown_leaves_no_process(tmp_path, domain, probe, how):
+    # --no-respawn: a dead node ends the run (the default restarts it: test_restart.py)
     p = subprocess.Popen([sys.executable, '-m', 'lamost_mount.launch', '--duration', '600',
-                          '--domain-id', str(domain), '--quiet'], stdout=subprocess.PIPE,
+                          '--domain-id', str(domain), '--quiet', '--no-respawn'],
+                         stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
         probe.wait_for(lambda: {'plant', 'observer', 'controller'}

@@ -19,6 +19,7 @@ estimates in a row the nominal law takes over again.
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
@@ -81,7 +82,7 @@ class ControllerNode(Node):
         self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
                           rejected_future=0, rejected_absurd=0, degraded_commands=0)
         self.watch = ObserverWatch(sc.observer_timeout_periods, sc.observer_recovery_periods,
-                                   lockstep=sc.mode == 'lockstep')
+                                   lockstep=sc.mode == 'lockstep', ts=sc.ts)
         self.fallback = DegradedLaw(sc.degraded_law, sc)
         self.u_avg = 0.0                     # mean nominal command (bumpless take-over)
         self.avg_gain = DegradedLaw.average_gain(sc.ts)
@@ -142,12 +143,12 @@ class ControllerNode(Node):
             self.stats['rejected_future'] += 1       # no such encoder sample yet
             return
         if self.watch.degraded:
-            if self.watch.note_state(idx):
+            if self.watch.note_state(idx, time.monotonic()):
                 self.fallback.release()
                 self.get_logger().info(f'observer estimates fresh again at sample {idx}: '
                                        'nominal law')
             return                                   # this sample was answered
-        self.watch.note_state(idx)
+        self.watch.note_state(idx, time.monotonic())
         self._store(self.states, idx, sample)
 
     def _on_truth(self, msg):
@@ -177,7 +178,7 @@ class ControllerNode(Node):
         if not self.uses_observer:
             self.watch.last_encoder = max(idx, self.watch.last_encoder or idx)
         was = self.watch.degraded
-        if self.uses_observer and self.watch.note_encoder(idx):
+        if self.uses_observer and self.watch.note_encoder(idx, time.monotonic()):
             if not was:
                 self.get_logger().warn(f'observer estimate stale at sample {idx}: '
                                        f'degraded law {self.sc.degraded_law!r}')

@@ -14,9 +14,22 @@ realtime: a thread ticks at t0 + k/rate_hz on the monotonic clock (absolute
 Every command is validated: non-finite, future-stamped or stale ones are
 refused and counted; the voltage is clamped to +-voltage_limit.
 
+Restart: with checkpoint_file set, the whole state (plant, encoder and wind
+random streams, command path, counters) is pickled there every
+checkpoint_every samples. A plant started while that file exists resumes:
+it loads it, reads the controller's last commands from its transient-local
+history (1000 samples) and replays them up to the newest, then publishes the
+next sample - in lockstep the run goes on exactly as if the plant had never
+died (tested against the offline simulator); in realtime each replayed sample
+gets the command that answered the one before (the graph's one-sample
+transport delay), so the resumed state is close to, not identical with, the
+lost one, and the simulated mount stood still while the node was down.
+
 Run: ``ros2 run lamost_mount plant --ros-args --params-file config/default.yaml``
 """
 from collections import deque
+import os
+import pickle
 import threading
 import time
 
@@ -34,7 +47,7 @@ from ..plant import MountPlant
 from ..scenario import PLANT
 from ..units import arcsec_to_rad
 from ..wind import make_rng
-from .common import (CLOCK_QOS, DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, finite,
+from .common import (CLOCK_QOS, DIAG_QOS, JOINT, PUB_QOS, RECORD_QOS, TOPICS, diag_status, finite,
                      HopLatency, ParamBinding, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg)
 
@@ -86,6 +99,12 @@ class PlantNode(Node):
         self._wall_end = None
         self._last_progress = (0, time.monotonic())
 
+        self.k0 = 0                          # first sample of this process (resume)
+        self.resumed_from = None
+        self._history = None                 # resume: {sample: volts} of the controller
+        if sc.checkpoint_file and os.path.exists(sc.checkpoint_file):
+            self._load_checkpoint(sc.checkpoint_file)
+
         self.pub_enc = self.create_publisher(JointState, TOPICS['encoder'], PUB_QOS)
         self.pub_app = self.create_publisher(Vector3Stamped, TOPICS['applied_voltage'],
                                              PUB_QOS)
@@ -95,6 +114,11 @@ class PlantNode(Node):
                                               DIAG_QOS)
         self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'], self._on_command,
                                  sub_qos(self.sc))
+        if self.resumed_from is not None:
+            self._history = {}
+            self._history_mark = (0, time.monotonic())
+            self._history_sub = self.create_subscription(
+                Vector3Stamped, TOPICS['drive_voltage'], self._on_history, RECORD_QOS)
         # reusable messages (rclpy serialises on publish)
         self._m_enc = JointState(name=[JOINT])
         self._m_truth = trajectory_msg()
@@ -120,16 +144,102 @@ class PlantNode(Node):
         if (self.pub_enc.get_subscription_count() < 1
                 or self.count_publishers(TOPICS['drive_voltage']) < 1):
             return
+        if self._history is not None and not self._history_complete():
+            return
         self.started = True
         self._start_timer.cancel()
         self._wall_start = time.monotonic()
         self.get_logger().info(f'starting {self.sc.mode} run: {self.n_steps} samples at '
                                f'{self.sc.rate_hz:g} Hz')
+        applied_prev = self._replay() if self._history is not None else None
         if self.realtime:
             self._thread = threading.Thread(target=self._realtime_loop, daemon=True)
             self._thread.start()
         else:
-            self._publish_sample()
+            self._publish_sample(applied_prev)
+
+    # ------------------------------------------------------------------ restart
+    def _state(self):
+        return dict(version=1, k=self.k, plant=self.plant, encoder=self.encoder,
+                    link=self.link, u_hold=self.u_hold, u_next=self.u_next,
+                    stats=self.stats, latest=self._latest, answered=self._answered)
+
+    def _maybe_checkpoint(self):
+        path = self.sc.checkpoint_file
+        if path and self.k % self.sc.checkpoint_every == 0:
+            tmp = f'{path}.tmp'
+            with open(tmp, 'wb') as fh:
+                pickle.dump(self._state(), fh, protocol=pickle.HIGHEST_PROTOCOL)
+            os.replace(tmp, path)              # atomic: a reader sees a whole file
+
+    def _load_checkpoint(self, path):
+        with open(path, 'rb') as fh:
+            st = pickle.load(fh)               # our own file (see README, Security)
+        self.k = self.k0 = self.resumed_from = st['k']
+        self.plant, self.encoder, self.link = st['plant'], st['encoder'], st['link']
+        self.pending = self.link.line
+        self.u_hold, self.u_next = st['u_hold'], st['u_next']
+        self.stats = st['stats']
+        self._latest, self._answered = st['latest'], st['answered']
+        self.stats['restarts'] = self.stats.get('restarts', 0) + 1
+
+    def _on_history(self, msg):
+        u = msg.vector.x
+        if finite(u) and abs(u) <= self.sc.absurd_command_factor * self.sc.voltage_limit:
+            self._history[self.sclock.index(msg.header.stamp) - self.lead] = u
+
+    HISTORY_WAIT_S = 6.0        # a reliable writer's heartbeat (Fast DDS: 3 s) and more
+
+    def _history_complete(self):
+        """The controller's history arrived: it reaches the checkpoint's sample and no
+        new sample came for 0.3 s; or nothing came for HISTORY_WAIT_S after matching
+        (the transient-local history reaches a late reader after the writer's next
+        heartbeat: sometimes at once, sometimes seconds later)."""
+        now = time.monotonic()
+        if self._history_sub.get_publisher_count() < 1:
+            self._matched_at = None
+            return False
+        if getattr(self, '_matched_at', None) is None:
+            self._matched_at = now
+        n, t = self._history_mark
+        if len(self._history) != n:
+            self._history_mark = (len(self._history), now)
+            return False
+        if now - self._matched_at >= self.HISTORY_WAIT_S:
+            return True
+        reaches = any(j >= self.k - 1 for j in self._history)
+        return reaches and now - t >= 0.3
+
+    def _replay(self):
+        """Step from the checkpoint through the commands the graph sent since."""
+        hist, self._history = self._history, None
+        self.destroy_subscription(self._history_sub)
+        last = max((j for j in hist if j >= self.k), default=self.k - 1)
+        first = self.k
+        applied_prev = None
+        while self.k <= last and self.k < self.n_steps - 1:
+            j = self.k
+            tr = self.plant.truth()
+            self.encoder.measure(tr.theta, tr.omega)         # keep the noise stream
+            if self.realtime:
+                latest = hist.get(j - 1)
+                if latest is not None:
+                    self._latest = (j - 1, latest)
+                u = 0.0 if self._latest is None else self.plant.clamp(self._latest[1])
+                self.plant.step(u, self.sclock.ts)
+                self.k += 1
+                continue
+            if self.n_delay > 0:
+                v = self.pending.popleft()
+                if v is not None:
+                    self.u_hold = v
+                self.u_next = self.plant.clamp(self.u_hold)
+            applied_prev = self._apply_lockstep(hist.get(j))
+        self._published = self.k - 1
+        self.k0 = self.k
+        self.get_logger().warn(f'resumed from the checkpoint at sample {first}, replayed '
+                               f'{self.k - first} commands: continuing at sample {self.k}')
+        return applied_prev                   # its sample's voltage was not published yet
 
     # ------------------------------------------------------------------ publishing
     def _publish_sample(self, applied_prev=None):
@@ -221,6 +331,18 @@ class PlantNode(Node):
             self.stats['rejected_future' if idx > self.k else 'rejected_stale'] += 1
             return
         self._note_latency(idx)
+        applied_prev = self._apply_lockstep(u)
+        if self.k >= self.n_steps:
+            if applied_prev is not None:
+                self._publish_applied(self.k - 1, applied_prev)
+            self._finish()
+            return
+        self._publish_sample(applied_prev)
+
+    def _apply_lockstep(self, u):
+        """Lockstep: command u [V] (None: never came) answers sample k; step to k+1.
+
+        Returns the voltage applied over [t_k, t_k+1) when it is known only now."""
         applied_prev = None
         if self.link.lost():                    # injected loss: never arrived
             self.stats['injected_command_losses'] += 1
@@ -234,12 +356,8 @@ class PlantNode(Node):
             u_apply = applied_prev = self.plant.clamp(self.u_hold)
         self.plant.step(u_apply, self.sclock.ts)
         self.k += 1
-        if self.k >= self.n_steps:
-            if applied_prev is not None:
-                self._publish_applied(self.k - 1, applied_prev)
-            self._finish()
-            return
-        self._publish_sample(applied_prev)
+        self._maybe_checkpoint()
+        return applied_prev
 
     def _watchdog(self):
         if not self.started or self.finished:
@@ -269,7 +387,7 @@ class PlantNode(Node):
         t0 = time.monotonic_ns() + 10 * ts_ns
         while not self._stop.is_set() and self.k < self.n_steps:
             k = self.k
-            deadline = t0 + k * ts_ns
+            deadline = t0 + (k - self.k0) * ts_ns
             remaining = deadline - time.monotonic_ns()
             if remaining > 300_000:
                 time.sleep((remaining - 200_000) / 1e9)
@@ -300,6 +418,7 @@ class PlantNode(Node):
             self._send_truth(k)
             self.plant.step(u, self.sclock.ts)
             self.k = k + 1
+            self._maybe_checkpoint()
         if self.k >= self.n_steps:
             # a command can still be in flight for the last samples: give it 50 ms
             time.sleep(0.05)
@@ -335,7 +454,7 @@ class PlantNode(Node):
         if self._wall_start is None:
             return 0.0
         end = self._wall_end if self._wall_end is not None else time.monotonic()
-        return self.k / max(end - self._wall_start, 1e-9)
+        return (self.k - self.k0) / max(end - self._wall_start, 1e-9)
 
     def _publish_diagnostics(self):
         values = dict(mode=self.sc.mode, sample=self.k, sim_time_s=self.k * self.sclock.ts,
