@@ -288,10 +288,16 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                 print(f'{chr(13) if tty else ""}  {sc.mode}: {k / sc.rate_hz:6.1f} / '
                       f'{sc.duration_s:g} s simulated, {now - wall0:6.1f} s wall',
                       end='' if tty else '\n', file=sys.stderr, flush=True)
-        # let the last samples of the other topics arrive
-        end = time.monotonic() + 2.0
-        while time.monotonic() < end and any(len(v) < recorder.truth_samples() - 1
-                                             for v in recorder.raw.values()):
+        # let the last samples of the other topics arrive (a node off the loop's
+        # critical path, e.g. the observer beside hosm_levant, may lag): until complete
+        # or no progress for 2 s
+        mark = (-1, time.monotonic())
+        while any(len(v) < recorder.truth_samples() - 1 for v in recorder.raw.values()):
+            n = sum(len(v) for v in recorder.raw.values())
+            if n != mark[0]:
+                mark = (n, time.monotonic())
+            elif time.monotonic() - mark[1] > 2.0:
+                break
             time.sleep(0.05)
     except KeyboardInterrupt:
         interrupted = True
@@ -393,13 +399,24 @@ def _interruptions(events, recorder, col, sc):
         ev = {k: v for k, v in ev.items() if not k.startswith('_')}
         name = ev['node']
         # first output of the node after its death (sample indices, not float times)
-        stream = series.get(OUTPUT_OF[name], {})
+        # the old process's stream runs on a little past the launcher's view of the
+        # death (the recorder lags): the first gap after it is the outage; lockstep
+        # (time stopped while the node was down) has none
+        stream = sorted(series.get(OUTPUT_OF[name], {}))
         died_k = int(round(ev['died_sim_s'] * sc.rate_hz))
-        before = [i for i in stream if i <= died_k]
-        last = max(before) if before else -1
-        gap = sorted(i for i in stream if i > last)
-        ev['back_sim_s'] = gap[0] * sc.ts if gap else None
-        ev['missing_samples'] = (gap[0] - last - 1) if gap else None
+        near = [i for i in stream if i >= died_k - int(0.5 * sc.rate_hz)]
+        last, back = None, None
+        for a, b in zip(near, near[1:]):
+            if b - a > 1 and b > died_k - 1:
+                last, back = a, b
+                break
+        if back is None:
+            before = [i for i in near if i <= died_k]
+            last = before[-1] if before else died_k
+            after = [i for i in near if i > last]
+            back = after[0] if after else None
+        ev['back_sim_s'] = back * sc.ts if back is not None else None
+        ev['missing_samples'] = (back - last - 1) if back is not None else None
         pre = (t >= sc.settle_s) & (t < ev['died_sim_s'])
         nominal = rms(err[pre]) if pre.any() else float('nan')
         ev['error_rms_before_arcsec'] = nominal
