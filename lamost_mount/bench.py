@@ -217,20 +217,27 @@ def timing(duration, settle):
     return rows
 
 
-def graph_faults(duration=8.0, settle=2.0):
-    """Part 4: node restarts and lossy transport through the real graph."""
-    from .launch import run_graph
-    rows = []
+def fault_cases(duration=8.0, settle=2.0):
+    """(label, scenario, faults) of part 4."""
     lock = Scenario(duration_s=duration, settle_s=settle)
     rt = Scenario(mode='realtime', rate_hz=250.0, delay_compensation=True,
                   duration_s=duration + 4.0, settle_s=settle, command_timeout_periods=5)
     cases = [(f'lockstep 1 kHz, {n} killed at 4 s', lock, [(n, 4.0)])
              for n in ('plant', 'observer', 'controller')]
+    plain = rt.replace(delay_compensation=False)       # compensation predicts 1 sample only
     cases += [('realtime 250 Hz + comp., nominal', rt, []),
               ('realtime 250 Hz + comp., controller killed at 5 s', rt, [('controller', 5.0)]),
-              ('realtime 250 Hz + comp., 10 % command loss + 2 ms', rt.replace(
+              ('realtime 250 Hz, nominal', plain, []),
+              ('realtime 250 Hz, 10 % command loss + 2 ms', plain.replace(
                   command_drop_probability=0.1, command_extra_delay_s=0.002), [])]
-    for label, sc, faults in cases:
+    return cases
+
+
+def graph_faults(duration=8.0, settle=2.0):
+    """Part 4: node restarts and lossy transport through the real graph."""
+    from .launch import run_graph
+    rows = []
+    for label, sc, faults in fault_cases(duration, settle):
         print(f'  faults: {label}', file=sys.stderr, flush=True)
         m = run_graph(sc, progress=False, faults=faults)
         ev = (m.get('interruptions') or [{}])[0]

@@ -11,7 +11,7 @@ from .scenario import PARAMS
 
 TOPIC_ROWS = (
     # key, publisher -> subscribers, content and units
-    ('encoder', 'plant → observer (and controller if position_source=measured)',
+    ('encoder', 'plant → observer, controller (its observer watch and degraded law)',
      "name ['azimuth'], position θ_m [rad], velocity θ'_m [rad/s]; noisy encoder"),
     ('applied_voltage', 'plant → observer, recorder',
      'vector.x: voltage [V] the drive applied over [t_k, t_k+1) (after clamping)'),
@@ -53,8 +53,8 @@ def topics_table():
 
 def render(text):
     for tag, table in (('params', params_table()), ('topics', topics_table())):
-        text = re.sub(rf'(<!-- {tag}:begin -->\n).*?(\n<!-- {tag}:end -->)',
-                      lambda m: m.group(1) + table + m.group(2), text, flags=re.S)
+        text = re.sub(rf'(<!-- {tag}:begin -->\n)(?:.*?\n)?(<!-- {tag}:end -->)',
+                      lambda m: m.group(1) + table + '\n' + m.group(2), text, flags=re.S)
     return text
 
 

@@ -31,3 +31,23 @@ def test_cells_are_reproducible_and_the_table_renders():
     assert bench.grid(True) == [(200.0, 0.001), (1000.0, 0.001), (5000.0, 0.001),
                                 (1000.0, 0.0), (1000.0, 0.01)]
     assert len(bench.grid(False)) == 9
+
+
+def test_every_robustness_and_fault_case_is_a_valid_scenario():
+    for _, over in bench.ROBUSTNESS:
+        Scenario(duration_s=6.0, settle_s=2.0, **over)
+    cases = bench.fault_cases()
+    assert {n for _, _, f in cases for n, _ in f} == {'plant', 'observer', 'controller'}
+
+
+def test_fault_table_renders():
+    row = {'run': 'lockstep 1 kHz, plant killed at 4 s', 'rms': 0.004, 'max': 0.02,
+           'failure': None, 'back_s': 4.01, 'missing': 0, 'max_during': 0.01,
+           'recovery_s': 0.0, 'rms_before': 0.004, 'degraded_commands': 0,
+           'safe_state_entries': 0, 'lost_commands': 0}
+    results = {'meta': {'date': 'd', 'machine': 'm', 'setting': 'quick', 'duration_s': 2,
+                        'settle_s': 1, 'seeds': [1]}, 'accuracy': [], 'robustness': [],
+               'faults': [row, dict(row, recovery_s=None, back_s=None)]}
+    md = bench.markdown(results)
+    assert '| lockstep 1 kHz, plant killed at 4 s | 0.00400 | 0.0200 | 4.010 | 0 |' in md
+    assert '| – |' in md

@@ -68,3 +68,24 @@ def test_random_configs_accepted_or_refused_with_a_named_key(cfg):
     for key, val in cfg.items():                 # accepted: the values were taken
         assert key in SCHEMA
         assert getattr(sc, key) == SCHEMA[key].validate(val)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(small, small, st.booleans()), min_size=1, max_size=60),
+       st.sampled_from(['levant', 'pid', 'zero']))
+def test_lost_samples_and_degraded_laws_never_nan(samples, law):
+    """Encoder samples lost at random (coast) and the degraded laws on arbitrary
+    encoder readings: finite estimates, commands within the limit."""
+    from lamost_mount.supervisor import DegradedLaw
+    obs = AdaptiveObserver.from_scenario(SC)
+    fallback = DegradedLaw(law, SC)
+    for pos, vel, lost in samples:
+        est = obs.coast() if lost else obs.correct(pos, vel)
+        assert all(math.isfinite(x) for x in est)
+        ref = (0.0, 0.0, 0.0, 0.0)
+        fallback.observe(ref, pos, vel)
+        u = fallback.compute(ref, pos, vel, 3.0)
+        assert math.isfinite(u) and abs(u) <= SC.voltage_limit
+        obs.predict(u)
+        f = obs.forecast([u, -u])
+        assert all(math.isfinite(x) for x in f)

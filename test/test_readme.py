@@ -23,3 +23,5 @@ def test_ci_runs_the_readme_test_command():
 def test_tables_are_current():
     readme = read('README.md')
     assert render(readme) == readme, 'run: python -m lamost_mount.readme_tables README.md'
+    # the generated blocks are there, not empty
+    assert '| `rate_hz` | /** |' in readme and '| `/mount/encoder` |' in readme
