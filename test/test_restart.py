@@ -61,7 +61,7 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain):
 def test_realtime_controller_restart_restores_tracking(domain):
     """Realtime 250 Hz: controller killed -> drive in its safe state (0 V) -> restarted
     -> tracking back within its range before the fault (every 0.2 s window below 1.5x
-    the worst one before) within 6 s of its first command (measured 0.6-4.4 s: at 0 V
+    the worst one before) within 6 s of its first command (measured 2.0-4.4 s in 5 runs: at 0 V
     the mount drifts 6-22" in the ~2 s outage, and the realtime loop, with its late
     commands, takes longer than the offline one, 0.5 s, to pull that back)."""
     sc = Scenario(mode='realtime', rate_hz=250.0, delay_compensation=True,
