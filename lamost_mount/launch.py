@@ -292,8 +292,12 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         # critical path, e.g. the observer beside hosm_levant, may lag): until complete
         # or no progress for 2 s
         mark = (-1, time.monotonic())
-        while any(len(v) < recorder.truth_samples() - 1 for v in recorder.raw.values()):
-            n = sum(len(v) for v in recorder.raw.values())
+        while failure is None:
+            lagging = [v for v in recorder.raw.values()
+                       if len(v) < recorder.truth_samples() - 1]
+            if not lagging:
+                break
+            n = sum(len(v) for v in lagging)
             if n != mark[0]:
                 mark = (n, time.monotonic())
             elif time.monotonic() - mark[1] > 2.0:
