@@ -190,6 +190,9 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     log_dir = log_dir or tempfile.mkdtemp(prefix='lamost_mount_')
     params_file = os.path.join(log_dir, 'params.yaml')
     checkpoint = os.path.join(log_dir, 'plant.ckpt')
+    for stale in (checkpoint, checkpoint + '.tmp'):      # a previous run's: never resume it
+        if os.path.exists(stale):
+            os.unlink(stale)
     with open(params_file, 'w', encoding='utf-8') as fh:
         run_sc = sc.replace(checkpoint_file=checkpoint) if respawn and not container else sc
         fh.write(to_param_file(run_sc, with_comments=False))

@@ -82,6 +82,7 @@ class ObserverNode(Node):
         self.delay_ns = int(round(sc.encoder_extra_delay_s * 1e9))
         self._held = deque()             # realtime: (release ns, index, sample)
         self.link_k = None               # lockstep with a link: newest sample handled
+        self.plant_max = None            # newest applied voltage from the plant itself
         self.pub_state = self.create_publisher(JointTrajectory, TOPICS['observer_state'],
                                                PUB_QOS)
         self.pub_acc = self.create_publisher(AccelStamped, TOPICS['observer_acceleration'],
@@ -140,6 +141,8 @@ class ObserverNode(Node):
             self.stats['rejected_voltage'] += 1
             return
         idx = self.sclock.index(msg.header.stamp)
+        if self.plant_max is None or idx > self.plant_max:
+            self.plant_max = idx
         known = self.applied.get(idx)
         if known is not None:
             if known != u:
@@ -253,11 +256,12 @@ class ObserverNode(Node):
             self._publish(out_idx, est)
 
     def _lost_voltage(self, j):
-        """Lockstep: voltage j can no longer come (a newer one is known: the loop ran
-        on without this observer, e.g. it was restarted while the controller drove
-        on its degraded law). Start again from the newest encoder sample."""
-        if not any(i > j for i in self.applied):
-            return False
+        """Lockstep: voltage j can no longer come - the plant's applied-voltage stream
+        (in order, reliable) already brought a later one: the loop ran on without this
+        observer (it was restarted while the controller drove on its degraded law).
+        Start again from the newest encoder sample."""
+        if self.plant_max is None or self.plant_max <= j:
+            return False                 # the plant's ordered stream may still bring it
         newest = max(self.pending)
         self.pending = {newest: self.pending[newest]}
         self.obs.reset()

@@ -52,6 +52,7 @@ from .common import (CLOCK_QOS, DIAG_QOS, JOINT, PUB_QOS, RECORD_QOS, TOPICS, di
                      trajectory_msg)
 
 WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
+START_SETTLE_S = 0.5           # the matched graph must hold this long before the start
 
 
 class PlantNode(Node):
@@ -141,8 +142,19 @@ class PlantNode(Node):
             return
         # an observer listens and a controller can answer; a sample lost while
         # the rest of the graph matches is re-sent by the watchdog
-        if (self.pub_enc.get_subscription_count() < 1
-                or self.count_publishers(TOPICS['drive_voltage']) < 1):
+        graph = (self.pub_enc.get_subscription_count(),
+                 self.count_publishers(TOPICS['drive_voltage']))
+        if graph[0] < 1 or graph[1] < 1:
+            self._graph_mark = None
+            return
+        # the same graph for START_SETTLE_S: discovery is two-sided, a reader that this
+        # writer already counts may not yet take its first samples (seen: an observer
+        # beside hosm_levant missing the first ~20 samples)
+        now = time.monotonic()
+        if getattr(self, '_graph_mark', None) is None or self._graph_mark[0] != graph:
+            self._graph_mark = (graph, now)
+            return
+        if now - self._graph_mark[1] < START_SETTLE_S:
             return
         if self._history is not None and not self._history_complete():
             return
