@@ -228,16 +228,20 @@ class PlantNode(Node):
         self.destroy_subscription(self._history_sub)
         last = max((j for j in hist if j >= self.k), default=self.k - 1)
         first = self.k
-        applied_prev = None
         while self.k <= last and self.k < self.n_steps - 1:
             j = self.k
             tr = self.plant.truth()
             self.encoder.measure(tr.theta, tr.omega)         # keep the noise stream
+            # the dead process may not have published these: truth and applied voltage
+            # again (same values; the encoder is not re-sent - the others have it)
+            self._cache = (tr, None, None)
+            self._send_truth(j)
             if self.realtime:
                 latest = hist.get(j - 1)
                 if latest is not None:
                     self._latest = (j - 1, latest)
                 u = 0.0 if self._latest is None else self.plant.clamp(self._latest[1])
+                self._publish_applied(j, u)
                 self.plant.step(u, self.sclock.ts)
                 self.k += 1
                 continue
@@ -246,12 +250,15 @@ class PlantNode(Node):
                 if v is not None:
                     self.u_hold = v
                 self.u_next = self.plant.clamp(self.u_hold)
-            applied_prev = self._apply_lockstep(hist.get(j))
+                self._publish_applied(j, self.u_next)
+            applied = self._apply_lockstep(hist.get(j))
+            if applied is not None:
+                self._publish_applied(j, applied)
         self._published = self.k - 1
         self.k0 = self.k
         self.get_logger().warn(f'resumed from the checkpoint at sample {first}, replayed '
                                f'{self.k - first} commands: continuing at sample {self.k}')
-        return applied_prev                   # its sample's voltage was not published yet
+        return None                           # every replayed voltage is published
 
     # ------------------------------------------------------------------ publishing
     def _publish_sample(self, applied_prev=None):
