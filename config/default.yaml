@@ -71,7 +71,7 @@ plant:
     absurd_command_factor: 10.0
     # the plant saves its whole state here every checkpoint_every samples; if the file exists at start-up it resumes from it (a restarted plant node, see launch.py); '' off; a string
     checkpoint_file: ''
-    # samples between two checkpoints [samples]; an integer in [1, 1000000]
+    # samples between two checkpoints (at most the 1000 commands of the controller's history that a resumed plant replays) [samples]; an integer in [1, 1000]
     checkpoint_every: 100
     # /clock is published every clock_every samples [samples]; an integer in [1, 100000]
     clock_every: 1

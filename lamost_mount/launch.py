@@ -402,6 +402,7 @@ def _interruptions(events, recorder, col, sc):
     t = col['t']
     err = rad_to_arcsec(col['truth'][:, 0] - col['reference'][:, 0])
     ends = [e['died_sim_s'] for e in events[1:]] + [float('inf')]
+    calm_from = sc.settle_s           # the pre-fault baseline starts after the last recovery
     for ev, until in zip(events, ends):
         ev = {k: v for k, v in ev.items() if not k.startswith('_')}
         name = ev['node']
@@ -424,10 +425,10 @@ def _interruptions(events, recorder, col, sc):
             back = after[0] if after else None
         ev['back_sim_s'] = back * sc.ts if back is not None else None
         ev['missing_samples'] = (back - last - 1) if back is not None else None
-        pre = (t >= sc.settle_s) & (t < ev['died_sim_s'])
+        pre = (t >= calm_from) & (t < ev['died_sim_s'])
         nominal = rms(err[pre]) if pre.any() else float('nan')
         ev['error_rms_before_arcsec'] = nominal
-        before_w = window_rms(t, err, sc.settle_s, ev['died_sim_s'])
+        before_w = window_rms(t, err, calm_from, ev['died_sim_s'])
         ev['recovery_threshold_arcsec'] = threshold = (1.5 * max(before_w) if before_w
                                                        else float('nan'))
         if ev['back_sim_s'] is not None and math.isfinite(threshold):
@@ -445,6 +446,10 @@ def _interruptions(events, recorder, col, sc):
             ev['error_rms_after_arcsec'] = prof
         else:
             ev['recovery_s'] = None
+        if ev['back_sim_s'] is not None and ev['recovery_s'] is not None:
+            calm_from = ev['back_sim_s'] + ev['recovery_s']
+        else:
+            calm_from = float('inf')          # not recovered: no baseline for a later fault
         out.append(ev)
     return out
 

@@ -178,8 +178,9 @@ PARAMS = (
        "the plant saves its whole state here every checkpoint_every samples; if the file "
        "exists at start-up it resumes from it (a restarted plant node, see launch.py); '' "
        'off'),
-    _p('checkpoint_every', PLANT, 100, 'samples between two checkpoints', 'samples', lo=1,
-       hi=1000000),
+    _p('checkpoint_every', PLANT, 100, 'samples between two checkpoints (at most the 1000 '
+       "commands of the controller's history that a resumed plant replays)", 'samples', lo=1,
+       hi=1000),
     _p('clock_every', PLANT, 1, '/clock is published every clock_every samples', 'samples',
        lo=1, hi=100000),
     _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',
@@ -335,10 +336,11 @@ def _check_cross(values):
         raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = 1 "
                           "in lockstep mode (it predicts one sample ahead), got "
                           f"command_delay_steps={values['command_delay_steps']!r}")
-    if values['delay_compensation'] and (values['command_extra_delay_s'] > 0
-                                         or values['encoder_extra_delay_s'] > 0):
-        raise ConfigError("parameter 'delay_compensation' works with command_extra_delay_s "
-                          'and encoder_extra_delay_s = 0 only (it predicts one sample)')
+    faults = ('command_drop_probability', 'command_extra_delay_s', 'encoder_drop_probability',
+              'encoder_extra_delay_s')
+    if values['delay_compensation'] and any(values[f] > 0 for f in faults):
+        raise ConfigError("parameter 'delay_compensation' works without injected faults only "
+                          f"({', '.join(faults)} = 0): it predicts exactly one sample")
     if values['settle_s'] >= values['duration_s']:
         raise ConfigError(f"parameter 'settle_s' must be < duration_s "
                           f"({values['duration_s']!r}), got {values['settle_s']!r}")

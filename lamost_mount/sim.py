@@ -70,6 +70,7 @@ class ServoLoop:
         self.encoder_link = LossyLink.from_scenario(sc, 'encoder')
         self.d_enc = delay_steps(sc.encoder_extra_delay_s, sc.rate_hz)
         self.u_hist = deque([0.0] * self.d_enc)      # voltages over [t_k-d, t_k)
+        self.obs_k0 = 0                              # first sample of the (restarted) observer
         # observer outage (offline fault) and the controller's degraded law
         n0 = int(round(sc.observer_outage_start_s * sc.rate_hz))
         self.outage = (n0, n0 + int(round(sc.observer_outage_s * sc.rate_hz)))
@@ -93,12 +94,15 @@ class ServoLoop:
         n0, n1 = self.outage
         if n0 <= k < n1:
             if k == n1 - 1:                    # restarted fresh after the outage
+                from .link import LossyLink
                 self.observer = AdaptiveObserver.from_scenario(self.sc)
+                self.encoder_link = LossyLink.from_scenario(self.sc, 'encoder')
+                self.obs_k0 = n1
             return None
         if not self.encoder_link.active:
             return self.observer.correct(*y)
         y_obs = self.encoder_link.transmit(y)
-        if k < self.d_enc:
+        if k - self.obs_k0 < self.d_enc:       # nothing has come through the link yet
             return self.observer.coast()
         est = self.observer.correct(*y_obs) if y_obs is not None else self.observer.coast()
         return est if self.d_enc == 0 else self.observer.forecast(self.u_hist)
@@ -117,15 +121,22 @@ class ServoLoop:
             self.degraded.release()
         degraded = self.watch.degraded
         self.degraded_trace = degraded
-        if degraded or est is None:
-            u_cmd = (self.degraded.compute(ref, y[0], y[1], self.u_avg) if degraded
-                     else self.u_hold)       # stale, not yet timed out: hold
-            est = est if est is not None else self.observer.coast()
+        if degraded:
+            ref_cmd = (self.reference.derivatives(t + self.ts) if self.sc.delay_compensation
+                       else ref)
+            u_cmd = self.degraded.compute(ref_cmd, y[0], y[1], self.u_avg)
+        elif est is None:
+            u_cmd = None                     # stale, not yet timed out: no command sent
         else:
             u_cmd = self._nominal(t, truth, y, est, ref)
-        if not degraded:
             self.u_avg += self.avg_gain * (u_cmd - self.u_avg)
-        v = self.command_link.transmit(u_cmd)
+        if est is None:
+            est = self.observer.coast()
+        if u_cmd is None:                    # nothing sent: the drive holds what it has
+            self.command_link.line.append(None)
+            v = self.command_link.line.popleft()
+        else:
+            v = self.command_link.transmit(u_cmd)
         if v is not None:
             self.u_hold = v
         u = self.plant.step(self.u_hold, self.ts)

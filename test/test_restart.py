@@ -43,10 +43,13 @@ def test_lockstep_node_killed_and_restarted_leaves_the_run_unchanged(domain, nod
     assert_no_node_left(domain)
 
 
-def test_killed_observer_degraded_law_then_nominal_accuracy(domain):
+@pytest.mark.parametrize('compensation', [False, True])
+def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation):
     """Observer killed: the controller drives on its degraded law, the launcher
-    restarts the observer, the nominal law returns and with it nominal accuracy."""
-    sc = Scenario(duration_s=7.0, settle_s=1.0)
+    restarts the observer, the nominal law returns and with it nominal accuracy
+    (also with delay compensation, where estimates are stamped one sample ahead)."""
+    sc = Scenario(duration_s=7.0, settle_s=1.0, delay_compensation=compensation,
+                  command_delay_steps=int(compensation))
     m = run_graph(sc, domain_id=domain, progress=False, faults=[('observer', 2.5)])
     assert 'failure' not in m, m
     assert m['restarts'] == {'observer': 1}

@@ -142,13 +142,14 @@ class ControllerNode(Node):
         if newest is not None and idx > newest + 2 + self.lead:
             self.stats['rejected_future'] += 1       # no such encoder sample yet
             return
+        k = idx - self.lead                          # the encoder sample it derives from
         if self.watch.degraded:
-            if self.watch.note_state(idx, time.monotonic()):
+            if self.watch.note_state(k, time.monotonic()):
                 self.fallback.release()
-                self.get_logger().info(f'observer estimates fresh again at sample {idx}: '
+                self.get_logger().info(f'observer estimates fresh again at sample {k}: '
                                        'nominal law')
             return                                   # this sample was answered
-        self.watch.note_state(idx, time.monotonic())
+        self.watch.note_state(k, time.monotonic())
         self._store(self.states, idx, sample)
 
     def _on_truth(self, msg):
@@ -168,7 +169,8 @@ class ControllerNode(Node):
             self.stats['rejected_absurd'] += 1
             return
         idx = self.sclock.index(msg.header.stamp)
-        if self.last_idx is not None and idx < self.last_idx:
+        cmd = idx + self.lead                # stamp of a command answering it
+        if self.last_idx is not None and cmd < self.last_idx:
             self.stats['rejected_stale'] += 1
             return
         first = self.watch.last_encoder is None or idx > self.watch.last_encoder
@@ -182,14 +184,15 @@ class ControllerNode(Node):
             if not was:
                 self.get_logger().warn(f'observer estimate stale at sample {idx}: '
                                        f'degraded law {self.sc.degraded_law!r}')
-            if idx == self.last_idx:
+            if cmd == self.last_idx:
                 if self.cache is not None:
                     self.stats['duplicates'] += 1
                     self._publish(*self.cache)
                 return
-            u = self.fallback.compute(ref, pos, vel, self.u_avg)
+            ref_cmd = self.ref.derivatives(cmd * self.sclock.ts) if self.lead else ref
+            u = self.fallback.compute(ref_cmd, pos, vel, self.u_avg)
             self.stats['degraded_commands'] += 1
-            self._answer(idx, u, ref, pos)
+            self._answer(cmd, u, ref_cmd, pos)
             return
         if self.measured or self.levant is not None:
             self._store(self.encs, idx, pos)

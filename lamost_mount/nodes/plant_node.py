@@ -228,6 +228,7 @@ class PlantNode(Node):
         self.destroy_subscription(self._history_sub)
         last = max((j for j in hist if j >= self.k), default=self.k - 1)
         first = self.k
+        missing = 0
         while self.k <= last and self.k < self.n_steps - 1:
             j = self.k
             tr = self.plant.truth()
@@ -236,11 +237,17 @@ class PlantNode(Node):
             # again (same values; the encoder is not re-sent - the others have it)
             self._cache = (tr, None, None)
             self._send_truth(j)
+            if (j - 1 if self.realtime else j) not in hist:
+                missing += 1                 # that command is not in the history
             if self.realtime:
                 latest = hist.get(j - 1)
                 if latest is not None:
                     self._latest = (j - 1, latest)
-                u = 0.0 if self._latest is None else self.plant.clamp(self._latest[1])
+                    if j - 1 < self.n_steps - 1:
+                        self._answered += 1
+                stale = (self._latest is None
+                         or j - 1 - self._latest[0] >= self.sc.command_timeout_periods)
+                u = 0.0 if stale else self.plant.clamp(self._latest[1])
                 self._publish_applied(j, u)
                 self.plant.step(u, self.sclock.ts)
                 self.k += 1
@@ -256,8 +263,10 @@ class PlantNode(Node):
                 self._publish_applied(j, applied)
         self._published = self.k - 1
         self.k0 = self.k
+        self.stats['replay_missing'] = self.stats.get('replay_missing', 0) + missing
         self.get_logger().warn(f'resumed from the checkpoint at sample {first}, replayed '
-                               f'{self.k - first} commands: continuing at sample {self.k}')
+                               f'{self.k - first} commands ({missing} not in the history: '
+                               f'held the last one): continuing at sample {self.k}')
         return None                           # every replayed voltage is published
 
     # ------------------------------------------------------------------ publishing

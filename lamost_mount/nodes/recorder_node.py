@@ -5,6 +5,8 @@ so the callbacks stay cheap while the loop runs; they are deserialised once at
 the end and joined by sample index, then scored by lamost_mount.metrics exactly
 as the offline simulator scores its traces.
 """
+from collections import namedtuple
+import struct
 import threading
 import time
 
@@ -18,6 +20,8 @@ from trajectory_msgs.msg import JointTrajectory
 from ..metrics import compute_metrics
 from ..topics import message_class
 from .common import CLOCK_QOS, DIAG_QOS, RECORD_QOS, TOPIC_TYPES, TOPICS, SampleClock
+
+_Stamp = namedtuple('_Stamp', 'sec nanosec')
 
 RECORDED = {
     'truth': JointTrajectory,
@@ -61,6 +65,7 @@ class RecorderNode(Node):
         self.create_subscription(DiagnosticArray, TOPICS['diagnostics'], self._on_diag,
                                  DIAG_QOS)
         self._truth_count = 0
+        self._truth_seen = set()
 
     def _make_cb(self, key):
         store = self.raw.get(key)
@@ -72,7 +77,15 @@ class RecorderNode(Node):
             if bag is not None:
                 bag.append((topic, type_name, data, time.time_ns()))
             if key == 'truth':
-                self._truth_count += 1
+                # distinct samples (the plant re-sends some): the stamp from the CDR
+                # header (4-byte encapsulation, then sec, nanosec)
+                try:
+                    little = data[1] & 1
+                    sec, nsec = struct.unpack_from('<iI' if little else '>iI', data, 4)
+                    self._truth_seen.add(self.sclock.index(_Stamp(sec, nsec)))
+                except (struct.error, IndexError):
+                    pass
+                self._truth_count = len(self._truth_seen)
         return cb
 
     def _on_diag(self, msg):
@@ -81,6 +94,7 @@ class RecorderNode(Node):
                 self.diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
 
     def truth_samples(self):
+        """Distinct truth samples received so far."""
         return self._truth_count
 
     def plant_status(self):
