@@ -32,7 +32,7 @@ Until the timeout the plant holds the last command (zero-order hold).
 
 Measured (offline, default scenario, sine, 2 s observer outage at t = 6 s,
 test_faults.py): 'levant' 0.040" RMS / 0.18" max during the outage, 'pid'
-0.082" / 0.67", 'zero' 8.2" / 12"; nominal 0.0039" RMS before and after.
+0.040" / 0.43", 'zero' 8.2" / 12"; nominal 0.0039" RMS before and after.
 
 Degraded laws (``degraded_law``):
 
