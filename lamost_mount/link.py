@@ -19,6 +19,7 @@ Delays are given in seconds (``*_extra_delay_s``) and rounded to whole
 samples in sampled time: :func:`delay_steps`.
 """
 from collections import deque
+import time
 
 from .wind import make_rng
 
@@ -31,7 +32,7 @@ def delay_steps(delay_s, rate_hz):
 class LossyLink:
     """Sample stream through a path that loses and delays samples."""
 
-    def __init__(self, drop_probability=0.0, delay_steps=0, rng=None):
+    def __init__(self, drop_probability=0.0, delay_steps=0, rng=None, fill=None):
         if not 0.0 <= drop_probability < 1.0:
             raise ValueError('link: drop_probability must be in [0, 1)')
         if delay_steps < 0:
@@ -40,16 +41,24 @@ class LossyLink:
             raise ValueError('link: a drop probability needs a random generator')
         self.p = float(drop_probability)
         self.rng = rng
-        self.line = deque([None] * int(delay_steps))
-        self.sent = 0
+        # what arrives in the first delay_steps samples: nothing (None), or for the
+        # command path the 0 V the drive had before the start
+        self.line = deque([fill] * int(delay_steps))
         self.dropped = 0
 
     @classmethod
     def from_scenario(cls, sc, path):
-        """The 'command' or 'encoder' path of a scenario (seeded per path)."""
+        """The 'command' or 'encoder' path of a scenario (seeded per path).
+
+        The command path also carries the scenario's command_delay_steps (a command
+        answering sample k acts D + extra samples later), 0 V before the start."""
         p = getattr(sc, f'{path}_drop_probability')
         d = delay_steps(getattr(sc, f'{path}_extra_delay_s'), sc.rate_hz)
-        return cls(p, d, make_rng(sc.seed, f'{path}_link') if p > 0 else None)
+        fill = None
+        if path == 'command':
+            d += sc.command_delay_steps
+            fill = 0.0
+        return cls(p, d, make_rng(sc.seed, f'{path}_link') if p > 0 else None, fill)
 
     @property
     def active(self):
@@ -57,7 +66,6 @@ class LossyLink:
 
     def lost(self):
         """Draw whether the next message is lost (realtime use: one draw per message)."""
-        self.sent += 1
         if self.p > 0.0 and self.rng.random() < self.p:
             self.dropped += 1
             return True
@@ -67,3 +75,23 @@ class LossyLink:
         """Send this sample's value; return what arrives now (None: nothing)."""
         self.line.append(None if self.lost() else value)
         return self.line.popleft()
+
+
+class HeldQueue:
+    """Realtime: messages held for an injected delay on the monotonic clock.
+
+    Filled by the receiving callback, drained by whoever runs the node's clock
+    (the plant's tick thread, the observer's timer); deque ends are thread safe."""
+
+    def __init__(self, delay_s):
+        self.delay_ns = int(round(float(delay_s) * 1e9))
+        self._queue = deque()
+
+    def hold(self, item):
+        self._queue.append((time.monotonic_ns() + self.delay_ns, item))
+
+    def due(self):
+        """The held items whose delay has passed, oldest first."""
+        now = time.monotonic_ns()
+        while self._queue and self._queue[0][0] <= now:
+            yield self._queue.popleft()[1]

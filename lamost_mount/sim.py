@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from .encoder import Encoder
+from .link import LossyLink, delay_steps
 from .metrics import compute_metrics
 from .observer import AdaptiveObserver
 from .plant import MountPlant
@@ -41,7 +42,6 @@ class ServoLoop:
 
     def __init__(self, sc, reference=None, controller=None, reference_obj=None):
         from .baselines import LevantDifferentiator, make_controller
-        from .link import LossyLink, delay_steps
         from .supervisor import DegradedLaw, ObserverWatch
         self.sc = sc
         self.ts = sc.ts
@@ -60,11 +60,7 @@ class ServoLoop:
         self.k = 0
         # command path: command_delay_steps + extra delay, losses (link.py); the
         # drive holds the newest command that arrived
-        d_cmd = sc.command_delay_steps + delay_steps(sc.command_extra_delay_s, sc.rate_hz)
-        self.command_link = LossyLink(
-            sc.command_drop_probability, d_cmd,
-            make_rng(sc.seed, 'command_link') if sc.command_drop_probability > 0 else None)
-        self.command_link.line = deque([0.0] * d_cmd)
+        self.command_link = LossyLink.from_scenario(sc, 'command')
         self.u_hold = 0.0
         # encoder path to the observer (the controller's own encoder input is direct)
         self.encoder_link = LossyLink.from_scenario(sc, 'encoder')
@@ -77,7 +73,6 @@ class ServoLoop:
         self.watch = ObserverWatch(sc.observer_timeout_periods,
                                    sc.observer_recovery_periods, lockstep=False)
         self.degraded = DegradedLaw(sc.degraded_law, sc)
-        self.degraded_trace = False
         # mean of the nominal commands (10 ms): the equivalent control of the
         # switching law, from which the degraded PID takes over bumpless
         self.u_avg = 0.0
@@ -94,7 +89,6 @@ class ServoLoop:
         n0, n1 = self.outage
         if n0 <= k < n1:
             if k == n1 - 1:                    # restarted fresh after the outage
-                from .link import LossyLink
                 self.observer = AdaptiveObserver.from_scenario(self.sc)
                 self.encoder_link = LossyLink.from_scenario(self.sc, 'encoder')
                 self.obs_k0 = n1
@@ -120,7 +114,6 @@ class ServoLoop:
         if est is not None and self.watch.note_state(self.k):
             self.degraded.release()
         degraded = self.watch.degraded
-        self.degraded_trace = degraded
         if degraded:
             ref_cmd = (self.reference.derivatives(t + self.ts) if self.sc.delay_compensation
                        else ref)

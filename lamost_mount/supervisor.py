@@ -64,7 +64,6 @@ class ObserverWatch:
         self.fresh = 0
         self.entries = 0
         self.exits = 0
-        self.degraded_samples = 0
         self.resends = 0
         self.entry_k = None
 
@@ -92,8 +91,6 @@ class ObserverWatch:
                 self.entries += 1
                 self.fresh = 0
                 self.entry_k = k
-        if self.degraded and not resent:
-            self.degraded_samples += 1
         return self.degraded
 
     def note_state(self, k, now=None):

@@ -269,6 +269,15 @@ def diag_status(name, level, message, values):
     return st
 
 
+def publish_status(pub, name, level, message, values, stamp):
+    """Publish one DiagnosticArray holding this node's status, stamped ``stamp``."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    arr = DiagnosticArray()
+    arr.header.stamp = stamp
+    arr.status = [diag_status(name, level, message, values)]
+    pub.publish(arr)
+
+
 # ----------------------------------------------------------------------- entry point
 def run_node(factory, args=None):
     """Init, spin, clean shutdown (KeyboardInterrupt / ExternalShutdownException)."""

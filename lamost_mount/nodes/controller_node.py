@@ -34,7 +34,7 @@ from ..reference import make_reference
 from ..scenario import CONTROLLER
 from ..supervisor import DegradedLaw, ObserverWatch
 from ..units import arcsec_to_rad, rad_to_arcsec
-from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, HopLatency,
+from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, publish_status, HopLatency,
                      joint_sample, ParamBinding, RateMeter, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg, trajectory_sample)
 
@@ -264,10 +264,8 @@ class ControllerNode(Node):
         if self.stats['rejected_invalid']:
             level = DiagnosticStatus.WARN
             msg += '; invalid estimates refused'
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [diag_status('lamost_mount/controller', level, msg, values)]
-        self.pub_diag.publish(arr)
+        publish_status(self.pub_diag, 'lamost_mount/controller', level, msg, values,
+                       self.get_clock().now().to_msg())
 
     def close(self):
         pass

@@ -36,14 +36,11 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from collections import deque
-import time
-
-from ..link import LossyLink, delay_steps
+from ..link import HeldQueue, LossyLink, delay_steps
 from ..observer import AdaptiveObserver
 from ..scenario import OBSERVER
 from ..units import arcsec_to_rad
-from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, diag_status, finite, HopLatency,
+from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, publish_status, finite, HopLatency,
                      joint_sample, ParamBinding, RateMeter, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg)
 
@@ -72,15 +69,14 @@ class ObserverNode(Node):
         self.hop = HopLatency()              # /mount/encoder publish -> take
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
                           voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0,
-                          rejected_absurd=0, injected_encoder_losses=0, resyncs=0)
+                          rejected_absurd=0, resyncs=0)
         self.pos_limit = arcsec_to_rad(sc.encoder_position_limit_arcsec)
         self.speed_limit = arcsec_to_rad(sc.encoder_speed_limit_arcsec_s)
         self.last_meas = None            # (index, position) of the last accepted sample
         # encoder path faults (link.py); lockstep: lagged observer, see _process_link
         self.link = LossyLink.from_scenario(sc, 'encoder')
         self.d_enc = delay_steps(sc.encoder_extra_delay_s, sc.rate_hz)
-        self.delay_ns = int(round(sc.encoder_extra_delay_s * 1e9))
-        self._held = deque()             # realtime: (release ns, index, sample)
+        self._held = HeldQueue(sc.encoder_extra_delay_s)    # realtime: (index, sample)
         self.link_k = None               # lockstep with a link: newest sample handled
         self.plant_max = None            # newest applied voltage from the plant itself
         self.pub_state = self.create_publisher(JointTrajectory, TOPICS['observer_state'],
@@ -113,7 +109,7 @@ class ObserverNode(Node):
             m.header.frame_id = JOINT
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
-        if self.realtime and self.delay_ns > 0:
+        if self.realtime and self._held.delay_ns > 0:
             self.create_timer(min(sc.ts, 0.001), self._release_held,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -184,10 +180,9 @@ class ObserverNode(Node):
                 self._process_link()
                 return
             if self.link.lost():
-                self.stats['injected_encoder_losses'] += 1
                 return
-            if self.delay_ns > 0:
-                self._held.append((time.monotonic_ns() + self.delay_ns, idx, sample))
+            if self._held.delay_ns > 0:
+                self._held.hold((idx, sample))
                 return
         self.pending[idx] = sample
         self._process()
@@ -205,9 +200,7 @@ class ObserverNode(Node):
 
     def _release_held(self):
         """Realtime: encoder samples held for the injected delay arrive now."""
-        now = time.monotonic_ns()
-        while self._held and self._held[0][0] <= now:
-            _, idx, sample = self._held.popleft()
+        for idx, sample in self._held.due():
             if self.last_idx is None or idx > self.last_idx:
                 self.pending[idx] = sample
         if self.pending:
@@ -293,8 +286,6 @@ class ObserverNode(Node):
                 if i != m:
                     self.stats['gaps'] += 1
                 arrived = self.link.transmit(sample if i == m else None)
-                if arrived is None and i >= d:
-                    self.stats['injected_encoder_losses'] += 1
                 j = i - d
                 if j >= 1 and self.obs.x is not None:
                     self.obs.predict(self.applied[j - 1])
@@ -327,6 +318,7 @@ class ObserverNode(Node):
 
     def _publish_diagnostics(self):
         values = dict(self.stats)
+        values['injected_encoder_losses'] = self.link.dropped
         values['loop_rate_hz'] = self.rate_meter.rate(self.stats['samples'])
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values.update(self.hop.summary('hop_encoder'))
@@ -336,10 +328,8 @@ class ObserverNode(Node):
         if self.stats['rejected_invalid'] or self.stats['voltage_missing']:
             level = DiagnosticStatus.WARN
             msg += '; invalid or missing inputs'
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [diag_status('lamost_mount/observer', level, msg, values)]
-        self.pub_diag.publish(arr)
+        publish_status(self.pub_diag, 'lamost_mount/observer', level, msg, values,
+                       self.get_clock().now().to_msg())
 
     def close(self):
         pass

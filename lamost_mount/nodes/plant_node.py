@@ -33,6 +33,7 @@ import pickle
 import threading
 import time
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.clock import Clock, ClockType
@@ -42,12 +43,12 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from ..encoder import Encoder
-from ..link import LossyLink, delay_steps
+from ..link import HeldQueue, LossyLink
 from ..plant import MountPlant
 from ..scenario import PLANT
 from ..units import arcsec_to_rad
 from ..wind import make_rng
-from .common import (CLOCK_QOS, DIAG_QOS, JOINT, PUB_QOS, RECORD_QOS, TOPICS, diag_status, finite,
+from .common import (CLOCK_QOS, DIAG_QOS, JOINT, PUB_QOS, RECORD_QOS, TOPICS, publish_status, finite,
                      HopLatency, ParamBinding, run_node, SampleClock, set_point, sub_qos,
                      trajectory_msg)
 
@@ -73,21 +74,18 @@ class PlantNode(Node):
         self.k = 0
         self.started = False
         self.finished = False
-        # command path (lockstep): command_delay_steps + the injected extra delay in
-        # samples, injected losses (link.py, same seed as the offline simulator);
-        # the drive holds the newest command that arrived
-        self.n_delay = sc.command_delay_steps + delay_steps(sc.command_extra_delay_s,
-                                                            sc.rate_hz)
+        # command path: command_delay_steps + the injected extra delay in samples and
+        # the injected losses (link.py, same seed as the offline simulator; in realtime
+        # the delay is held on the clock instead); the drive holds the newest command
+        # that arrived
         self.link = LossyLink.from_scenario(sc, 'command')
-        self.pending = self.link.line = deque([0.0] * self.n_delay)
+        self.n_delay = len(self.link.line)
         self.u_hold = 0.0                    # newest command that arrived
         self.u_next = 0.0                    # applied over [t_k, t_k+1) when known early
-        self._delayed = deque()              # realtime: (release ns, index, volts)
-        self.extra_delay_ns = int(round(sc.command_extra_delay_s * 1e9))
+        self._delayed = HeldQueue(sc.command_extra_delay_s)   # realtime: (index, volts)
         self.stats = dict(commands=0, rejected_nonfinite=0, rejected_stale=0,
                           rejected_future=0, rejected_absurd=0, late_commands=0,
-                          safe_state_entries=0, missed_commands=0, resent=0, late_ticks=0,
-                          injected_command_losses=0)
+                          safe_state_entries=0, missed_commands=0, resent=0, late_ticks=0)
         self._latest = None                  # realtime: (index, volts)
         self.safe_state = False              # realtime watchdog tripped
         self._published = -1                 # realtime: newest sample published
@@ -189,7 +187,6 @@ class PlantNode(Node):
             st = pickle.load(fh)               # our own file (see README, Security)
         self.k = self.k0 = self.resumed_from = st['k']
         self.plant, self.encoder, self.link = st['plant'], st['encoder'], st['link']
-        self.pending = self.link.line
         self.u_hold, self.u_next = st['u_hold'], st['u_next']
         self.stats = st['stats']
         self._latest, self._answered = st['latest'], st['answered']
@@ -240,24 +237,14 @@ class PlantNode(Node):
             if (j - 1 if self.realtime else j) not in hist:
                 missing += 1                 # that command is not in the history
             if self.realtime:
-                latest = hist.get(j - 1)
-                if latest is not None:
-                    self._latest = (j - 1, latest)
-                    if j - 1 < self.n_steps - 1:
-                        self._answered += 1
-                stale = (self._latest is None
-                         or j - 1 - self._latest[0] >= self.sc.command_timeout_periods)
-                u = 0.0 if stale else self.plant.clamp(self._latest[1])
+                if j - 1 in hist:
+                    self._answer_rt(j - 1, hist[j - 1])
+                u, _ = self._realtime_voltage(j)
                 self._publish_applied(j, u)
                 self.plant.step(u, self.sclock.ts)
                 self.k += 1
                 continue
-            if self.n_delay > 0:
-                v = self.pending.popleft()
-                if v is not None:
-                    self.u_hold = v
-                self.u_next = self.plant.clamp(self.u_hold)
-                self._publish_applied(j, self.u_next)
+            self._next_from_line(j)
             applied = self._apply_lockstep(hist.get(j))
             if applied is not None:
                 self._publish_applied(j, applied)
@@ -280,14 +267,19 @@ class PlantNode(Node):
         self._send_encoder(k)
         if applied_prev is not None:
             self._publish_applied(k - 1, applied_prev)
+        self._next_from_line(k)
+        self._publish_clock(k)
+        self._send_truth(k)
+
+    def _next_from_line(self, k):
+        """Lockstep with a delayed command path: what arrives now is applied over
+        [t_k, t_k+1) (known before the command answering k); publish it."""
         if self.n_delay > 0:
-            v = self.pending.popleft()
+            v = self.link.line.popleft()
             if v is not None:
                 self.u_hold = v
             self.u_next = self.plant.clamp(self.u_hold)
             self._publish_applied(k, self.u_next)
-        self._publish_clock(k)
-        self._send_truth(k)
 
     def _publish_clock(self, k):
         if k % self.sc.clock_every == 0:
@@ -343,10 +335,9 @@ class PlantNode(Node):
             if self.link.active:
                 # injected faults, realtime: lose the message, or hold it for the delay
                 if self.link.lost():
-                    self.stats['injected_command_losses'] += 1
                     return
-                if self.extra_delay_ns > 0:
-                    self._delayed.append((time.monotonic_ns() + self.extra_delay_ns, idx, u))
+                if self._delayed.delay_ns > 0:
+                    self._delayed.hold((idx, u))
                     return
             if latest is not None and idx <= latest[0]:
                 self.stats['rejected_stale'] += 1
@@ -373,10 +364,9 @@ class PlantNode(Node):
         Returns the voltage applied over [t_k, t_k+1) when it is known only now."""
         applied_prev = None
         if self.link.lost():                    # injected loss: never arrived
-            self.stats['injected_command_losses'] += 1
             u = None
         if self.n_delay > 0:
-            self.pending.append(u)
+            self.link.line.append(u)
             u_apply = self.u_next
         else:
             if u is not None:
@@ -428,13 +418,12 @@ class PlantNode(Node):
             if k > 0 and (latest is None or latest[0] < k - 1):
                 self.stats['late_commands'] += 1
             # watchdog: no valid command for command_timeout_periods -> safe state
-            stale = latest is None or k - 1 - latest[0] >= self.sc.command_timeout_periods
+            u, stale = self._realtime_voltage(k)
             if stale and latest is not None and not self.safe_state:
                 self.stats['safe_state_entries'] += 1
                 self.get_logger().warn(f'no command for {self.sc.command_timeout_periods} '
                                        'samples: safe state (0 V)')
             self.safe_state = stale and latest is not None
-            u = 0.0 if stale else self.plant.clamp(latest[1])
             # the applied voltage first: the observer's prediction needs it
             self._publish_applied(k, u)
             tr = self.plant.truth()
@@ -452,11 +441,16 @@ class PlantNode(Node):
             time.sleep(0.05)
             self._finish()
 
+    def _realtime_voltage(self, k):
+        """(voltage over [t_k, t_k+1), stale): the newest command, or 0 V when there
+        was none for command_timeout_periods samples (the safe state)."""
+        latest = self._latest
+        stale = latest is None or k - 1 - latest[0] >= self.sc.command_timeout_periods
+        return (0.0 if stale else self.plant.clamp(latest[1])), stale
+
     def _release_delayed(self):
         """Realtime: commands held for the injected delay arrive now."""
-        now = time.monotonic_ns()
-        while self._delayed and self._delayed[0][0] <= now:
-            _, idx, u = self._delayed.popleft()
+        for idx, u in self._delayed.due():
             latest = self._latest
             if latest is not None and idx <= latest[0]:
                 self.stats['rejected_stale'] += 1
@@ -493,6 +487,7 @@ class PlantNode(Node):
                       wall_time_s=((self._wall_end or time.monotonic()) - self._wall_start)
                       if self._wall_start else 0.0)
         values.update(self.stats)
+        values['injected_command_losses'] = self.link.dropped
         if self._latency_us:
             lat = sorted(self._latency_us)
             values['loop_latency_median_us'] = lat[len(lat) // 2]
@@ -509,10 +504,8 @@ class PlantNode(Node):
                 or self.stats['rejected_absurd']):
             level = DiagnosticStatus.WARN
             msg += '; invalid commands refused'
-        arr = DiagnosticArray()
-        arr.header.stamp = self.sclock.to_msg(self.k, arr.header.stamp)
-        arr.status = [diag_status('lamost_mount/plant', level, msg, values)]
-        self.pub_diag.publish(arr)
+        publish_status(self.pub_diag, 'lamost_mount/plant', level, msg, values,
+                       self.sclock.to_msg(self.k, Time()))
 
     def close(self):
         self._stop.set()

@@ -48,7 +48,6 @@ class RecorderNode(Node):
         self.sclock = SampleClock(rate_hz)
         self.raw = {key: [] for key in RECORDED}
         self.lock = threading.Lock()
-        self.last_truth = -1
         self.diagnostics = {}
         #: with record=True: (topic, type, cdr bytes, receipt time ns) of every topic
         self.bag = [] if record else None
@@ -64,7 +63,6 @@ class RecorderNode(Node):
                                          self._make_cb(key), qos, raw=True)
         self.create_subscription(DiagnosticArray, TOPICS['diagnostics'], self._on_diag,
                                  DIAG_QOS)
-        self._truth_count = 0
         self._truth_seen = set()
 
     def _make_cb(self, key):
@@ -85,7 +83,6 @@ class RecorderNode(Node):
                     self._truth_seen.add(self.sclock.index(_Stamp(sec, nsec)))
                 except (struct.error, IndexError):
                     pass
-                self._truth_count = len(self._truth_seen)
         return cb
 
     def _on_diag(self, msg):
@@ -95,7 +92,7 @@ class RecorderNode(Node):
 
     def truth_samples(self):
         """Distinct truth samples received so far."""
-        return self._truth_count
+        return len(self._truth_seen)
 
     def plant_status(self):
         return self.status('plant')
