@@ -258,6 +258,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                 if ev.get('back_wall_s') is None and ev['node'] in OUTPUT_OF and \
                         len(recorder.raw[OUTPUT_OF[ev['node']]]) > ev['_count']:
                     ev['back_wall_s'] = time.monotonic() - wall0
+            _note_first_samples(events, recorder)
             dead = graph.dead()
             if dead and finished_at is None:
                 bad = {n: c for n, c in dead.items()
@@ -274,6 +275,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                                    'died_sim_s': sim_now,
                                    'died_wall_s': time.monotonic() - wall0,
                                    '_count': len(recorder.raw[OUTPUT_OF[name]]),
+                                   '_dead_pid': recorder.status(name).get('pid'),
                                    'back_wall_s': None})
                     graph.respawn(name)
                     events[-1]['restarted_wall_s'] = time.monotonic() - wall0
@@ -319,6 +321,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     try:
         from .reference import make_reference
         m, _, col = recorder.score(sc.settle_s, n_steps, reference_obj=make_reference(sc))
+        _note_first_samples(events, recorder)
         m['interruptions'] = _interruptions(events, recorder, col, sc)
         if plot is not None:
             from .nodes.recorder_node import plot_traces
@@ -393,6 +396,20 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     return m
 
 
+def _note_first_samples(events, recorder):
+    """The first sample a restarted node published, from its own diagnostics (a
+    process id other than the dead one's): the recorder, itself a late joiner
+    to the new process's topics, can miss its first samples (Fast DDS drops
+    samples to late-joining reliable readers, eProsima/Fast-DDS#3822)."""
+    for ev in events:
+        if '_first_sample' in ev or '_dead_pid' not in ev:
+            continue
+        st = recorder.status(ev['node'])
+        first = int(st.get('first_sample', -1) or -1)
+        if st.get('pid') not in (None, ev['_dead_pid']) and first >= 0:
+            ev['_first_sample'] = first
+
+
 def _interruptions(events, recorder, col, sc):
     """The restarts of a run with their outage and the tracking recovery."""
     from .metrics import recovery_time, rms, window_rms
@@ -423,6 +440,9 @@ def _interruptions(events, recorder, col, sc):
             last = before[-1] if before else died_k
             after = [i for i in near if i > last]
             back = after[0] if after else None
+        first = ev.get('_first_sample')
+        if first is not None and first > last and (back is None or first < back):
+            back = first                 # the node's own word: the recorder missed some
         ev['back_sim_s'] = back * sc.ts if back is not None else None
         ev['missing_samples'] = (back - last - 1) if back is not None else None
         pre = (t >= calm_from) & (t < ev['died_sim_s'])

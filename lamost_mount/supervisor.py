@@ -20,10 +20,28 @@ observer estimate):
   the re-sends are the timeout (one re-send can be a loaded machine).
 
 Recovery: realtime, ``recovery_periods`` estimates in a row that are not
-stale by the same rule (k - j <= timeout_periods); lockstep, ``recovery_periods`` estimates of samples
-after the one the degraded law took over at (the restarted observer has run
-that long). In lockstep the controller then waits for the estimate of the
-current sample again, so the plant waits while the observer catches up.
+stale by the same rule (k - j <= timeout_periods); lockstep, an estimate of a
+sample after the one the degraded law took over at, from an estimate that
+has run for ``recovery_periods`` samples without a restart. The observer
+node sends that age with each estimate (time_from_start of its point, in
+sample periods): a restarted observer that lost a voltage starts its
+estimate again from the newest sample (observer_node._lost_voltage; seen
+right after it joins, when Fast DDS can drop samples to a late-joining
+reliable reader, eProsima/Fast-DDS#3822), and the controller's own
+subscription can miss some of the new process's first estimates for the
+same reason - so the controller cannot count the run itself. Without an age
+(the ObserverWatch API used alone) it counts estimates of consecutive
+samples, a gap restarting the count and a repeat not counted twice. In
+lockstep the degraded law also waits, once estimates of samples after the
+entry come in again, for the estimate of each sample before it answers it
+(``paced``): the restarted observer sets the pace, as every node does in
+lockstep, so its recovery run is ``recovery_periods`` simulated samples
+whatever the wall-clock speed of the processes (without it the degraded
+law ran the plant ahead while the new observer caught up, and the
+simulated length of the degraded period - and the tracking recovery - then
+depended on the machine's load). Two re-sends of a sample without its
+estimate end the pacing (the observer is gone again). After recovery the
+nominal law waits for estimates as always.
 
 The watch arms after ``recovery_periods`` estimates (a controller process
 starting up, or restarted, first sees the observer work): before that the
@@ -66,6 +84,8 @@ class ObserverWatch:
         self.exits = 0
         self.resends = 0
         self.entry_k = None
+        self.fresh_k = None                     # lockstep: newest sample of the fresh run
+        self.paced = False                      # lockstep, degraded: wait for estimates
 
     RESENDS = 2                # lockstep: re-sends of one sample that mean stale
 
@@ -90,11 +110,23 @@ class ObserverWatch:
                 self.degraded = True
                 self.entries += 1
                 self.fresh = 0
+                self.fresh_k = None
                 self.entry_k = k
+                self.paced = False
+        elif self.degraded and self.paced and self.resends >= self.RESENDS \
+                and self.last_state < k:
+            self.paced = False                  # the observer went quiet again
         return self.degraded
 
-    def note_state(self, k, now=None):
-        """An estimate for sample k arrived (at ``now``); returns True if it recovered now."""
+    def wait_for_estimate(self, k):
+        """Lockstep, degraded: True if the degraded law should wait for the estimate
+        of sample k before it answers (the observer is back and sets the pace)."""
+        return self.lockstep and self.degraded and self.paced and self.last_state < k
+
+    def note_state(self, k, now=None, age=None):
+        """An estimate for sample k arrived (at ``now``; lockstep: ``age`` estimates
+        before it since the observer's estimate started); returns True if it
+        recovered now."""
         self.last_state_time = now
         self.seen += 1
         if self.last_state is None or k > self.last_state:
@@ -103,10 +135,16 @@ class ObserverWatch:
         if not self.degraded:
             return False
         if self.lockstep:
-            fresh = k > self.entry_k
+            if k <= self.entry_k or (self.fresh_k is not None and k <= self.fresh_k):
+                return False                    # before the outage, or a repeat
+            run_on = self.fresh_k is not None and k == self.fresh_k + 1
+            self.fresh = (age + 1 if age is not None
+                          else self.fresh + 1 if run_on else 1)
+            self.fresh_k = k
+            self.paced = True
         else:
             fresh = self.last_encoder is None or self.last_encoder - k <= self.timeout
-        self.fresh = self.fresh + 1 if fresh else 0
+            self.fresh = self.fresh + 1 if fresh else 0
         if self.fresh >= self.recovery:
             self.degraded = False
             self.exits += 1

@@ -121,6 +121,24 @@ def test_watch_degrades_after_the_timeout_and_recovers_after_fresh_estimates():
         ws.note_state(k)
     assert not ws.note_encoder(3) and not ws.note_encoder(3)
     assert ws.note_encoder(3)
+    # lockstep recovery: consecutive estimates after the entry sample; a repeat
+    # does not count twice, a gap (the observer restarted its estimate) restarts the count
+    assert not ws.note_state(3)                              # the entry sample itself
+    assert not ws.note_state(4) and not ws.note_state(4) and not ws.note_state(5)
+    assert not ws.note_state(9) and not ws.note_state(10)    # gap: 9, 10 is a run of 2
+    assert ws.degraded
+    assert ws.note_state(11) and not ws.degraded and ws.exits == 1
+    # with the observer's age of its estimate (the node's protocol): holes in what
+    # arrives do not matter, a restart of the estimate does
+    wa = ObserverWatch(5, 3, lockstep=True)
+    for k in range(3):
+        wa.note_encoder(k)
+        wa.note_state(k, age=k)
+    wa.note_encoder(3), wa.note_encoder(3)
+    assert wa.note_encoder(3)
+    assert not wa.note_state(5, age=0) and not wa.note_state(7, age=0)   # restarted again
+    assert not wa.note_state(8, age=1)
+    assert wa.note_state(10, age=2) and wa.exits == 1   # its 3rd estimate; 9 never came
     # realtime with wall time: a controller behind on its own queue (estimates still
     # arriving) does not call the observer stale
     wt = ObserverWatch(5, 3, lockstep=False, ts=0.001)

@@ -47,7 +47,16 @@ def test_lockstep_node_killed_and_restarted_leaves_the_run_unchanged(domain, nod
 def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation):
     """Observer killed: the controller drives on its degraded law, the launcher
     restarts the observer, the nominal law returns and with it nominal accuracy
-    (also with delay compensation, where estimates are stamped one sample ahead)."""
+    (also with delay compensation, where estimates are stamped one sample ahead).
+
+    The outage's simulated length depends on how fast the new process comes up;
+    what follows it does not: the restarted observer joins at one sample, the
+    degraded law waits for its estimates from there (lockstep pacing), and the
+    nominal law takes over on its observer_recovery_periods-th estimate - so the
+    degraded commands are the missing samples plus recovery_periods - 1,
+    and the recovery is the offline simulator's (0.6 s; measured 0.6 s in 6 runs,
+    outages 0.9-2.8 s; 0.6-2.2 s before the pacing, when the degraded law ran the
+    plant on while the controller's reader was still matching the new writer)."""
     sc = Scenario(duration_s=7.0, settle_s=1.0, delay_compensation=compensation,
                   command_delay_steps=int(compensation))
     m = run_graph(sc, domain_id=domain, progress=False, faults=[('observer', 2.5)])
@@ -57,6 +66,9 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
     assert m['degraded_commands'] > 100
     (ev,) = m['interruptions']
     assert ev['error_max_during_arcsec'] < 0.5                 # held, not lost
+    # one more when the dying observer's last estimate reached the recorder, not the controller
+    extra = m['degraded_commands'] - (ev['missing_samples'] + sc.observer_recovery_periods - 1)
+    assert extra in (0, 1), m['degraded_commands']
     assert ev['recovery_s'] is not None and ev['recovery_s'] <= 2.0
     assert_no_node_left(domain)
 

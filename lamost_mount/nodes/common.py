@@ -112,6 +112,15 @@ class SampleClock:
         stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
         return stamp
 
+    def duration_to_msg(self, k, duration):
+        """k sample periods into a builtin_interfaces/Duration (exact ns)."""
+        duration.sec, duration.nanosec = divmod(self.stamp_ns(k), 1_000_000_000)
+        return duration
+
+    def samples(self, duration):
+        """Sample periods in a builtin_interfaces/Duration (nearest integer)."""
+        return self.index(duration)
+
 
 # ----------------------------------------------------------------------- parameters
 def descriptor(p, read_only=False):

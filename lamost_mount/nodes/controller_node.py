@@ -19,6 +19,7 @@ estimates in a row the nominal law takes over again.
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
 import math
+import os
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -76,6 +77,7 @@ class ControllerNode(Node):
         self.last_idx = None
         self.cache = None
         self.rate_meter = RateMeter()
+        self.first_sample = None             # first sample this process published
         self.hop = HopLatency()              # /mount/observer/state publish -> take
         self.err_sum2 = 0.0
         self.err_n = 0
@@ -84,6 +86,7 @@ class ControllerNode(Node):
         self.watch = ObserverWatch(sc.observer_timeout_periods, sc.observer_recovery_periods,
                                    lockstep=sc.mode == 'lockstep', ts=sc.ts)
         self.fallback = DegradedLaw(sc.degraded_law, sc)
+        self.held = None                 # lockstep, degraded: (idx, pos, vel) waiting
         self.u_avg = 0.0                     # mean nominal command (bumpless take-over)
         self.avg_gain = DegradedLaw.average_gain(sc.ts)
         self.pos_limit = arcsec_to_rad(sc.encoder_position_limit_arcsec)
@@ -143,13 +146,26 @@ class ControllerNode(Node):
             self.stats['rejected_future'] += 1       # no such encoder sample yet
             return
         k = idx - self.lead                          # the encoder sample it derives from
-        if self.watch.degraded:
-            if self.watch.note_state(k, time.monotonic()):
-                self.fallback.release()
-                self.get_logger().info(f'observer estimates fresh again at sample {k}: '
-                                       'nominal law')
+        if not self.watch.degraded:
+            self.watch.note_state(k, time.monotonic())
+            self._store(self.states, idx, sample)
+            return
+        age = self.sclock.samples(msg.points[0].time_from_start)
+        recovered = self.watch.note_state(k, time.monotonic(), age=age)
+        if recovered:
+            self.fallback.release()
+            self.get_logger().info(f'observer estimates fresh again at sample {k}: '
+                                   'nominal law')
+        held, self.held = self.held, None
+        if held is None or held[0] != k:
+            self.held = held
             return                                   # this sample was answered
-        self.watch.note_state(k, time.monotonic())
+        if not recovered:
+            self._degraded_answer(*held)             # lockstep: it waited for this one
+            return
+        # the sample waited for the estimate that completes the recovery: nominal law
+        if self.measured:
+            self._store(self.encs, k, held[1])
         self._store(self.states, idx, sample)
 
     def _on_truth(self, msg):
@@ -189,13 +205,22 @@ class ControllerNode(Node):
                     self.stats['duplicates'] += 1
                     self._publish(*self.cache)
                 return
-            ref_cmd = self.ref.derivatives(cmd * self.sclock.ts) if self.lead else ref
-            u = self.fallback.compute(ref_cmd, pos, vel, self.u_avg)
-            self.stats['degraded_commands'] += 1
-            self._answer(cmd, u, ref_cmd, pos)
+            if self.watch.wait_for_estimate(idx):
+                self.held = (idx, pos, vel)          # lockstep: the observer sets the pace
+                return
+            self._degraded_answer(idx, pos, vel)
             return
         if self.measured or self.levant is not None:
             self._store(self.encs, idx, pos)
+
+    def _degraded_answer(self, idx, pos, vel):
+        """The degraded law's command for encoder sample idx (supervisor.DegradedLaw)."""
+        self.held = None
+        cmd = idx + self.lead
+        ref_cmd = self.ref.derivatives(cmd * self.sclock.ts)
+        u = self.fallback.compute(ref_cmd, pos, vel, self.u_avg)
+        self.stats['degraded_commands'] += 1
+        self._answer(cmd, u, ref_cmd, pos)
 
     # ------------------------------------------------------------------ control
     def _try(self, idx):
@@ -234,6 +259,8 @@ class ControllerNode(Node):
         self._publish(idx, u, ref)
 
     def _publish(self, idx, u, ref):
+        if self.first_sample is None:
+            self.first_sample = idx         # this process's first (the launcher's outage)
         m = self._m_cmd
         self.sclock.to_msg(idx, m.header.stamp)
         m.vector.x = u
@@ -247,6 +274,8 @@ class ControllerNode(Node):
         values = dict(self.stats)
         values['loop_rate_hz'] = self.rate_meter.rate(self.stats['commands'])
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
+        values['first_sample'] = -1 if self.first_sample is None else self.first_sample
+        values['pid'] = os.getpid()
         values['estimated_tracking_error_rms_arcsec'] = (
             rad_to_arcsec(math.sqrt(self.err_sum2 / self.err_n)) if self.err_n else 0.0)
         values.update(self.hop.summary('hop_state'))

@@ -28,6 +28,9 @@ monotonic clock.
 Run: ``ros2 run lamost_mount observer --ros-args --params-file config/default.yaml``
 """
 
+import os
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
 from rclpy.clock import Clock, ClockType
@@ -46,6 +49,7 @@ from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, publish_status, finite, H
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
 KEEP = 200          # applied voltages kept (samples)
+JOIN_SETTLE_S = 0.5  # lockstep restart: the graph must hold this long before the start
 
 
 class ObserverNode(Node):
@@ -65,7 +69,11 @@ class ObserverNode(Node):
         self.pending = {}                # encoder samples waiting for a voltage
         self.last_idx = None
         self.cache = None
+        self.run_n = 0                   # estimates since this estimate (re)started
+        self.joined = self.realtime      # lockstep: see _joining
+        self._join_mark = None
         self.rate_meter = RateMeter()
+        self.first_sample = None             # first sample this process published
         self.hop = HopLatency()              # /mount/encoder publish -> take
         self.stats = dict(samples=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
                           voltage_missing=0, rejected_voltage=0, voltage_mismatch=0, gaps=0,
@@ -174,6 +182,8 @@ class ObserverNode(Node):
             self.stats['rejected_absurd'] += 1
             return
         self.last_meas = (idx, sample[0])
+        if not self.realtime and self._joining(idx):
+            return
         if self.link.active:
             if not self.realtime:
                 self.pending[idx] = sample
@@ -186,6 +196,35 @@ class ObserverNode(Node):
                 return
         self.pending[idx] = sample
         self._process()
+
+    def _joining(self, idx):
+        """Lockstep: True while this observer, started into a running loop (a
+        restart: its first encoder sample is not the first of the run), waits for
+        its graph - the readers of its estimates, the writers of encoder and
+        voltages - to hold still for JOIN_SETTLE_S of wall time (discovery is
+        two-sided: a controller that has not yet matched this writer would get
+        the first estimates late, in a burst, after the degraded law had run the
+        plant on; seen ~1000 samples late). It then starts at the newest sample,
+        and the controller's degraded law waits for its estimates from there
+        (supervisor.ObserverWatch.wait_for_estimate)."""
+        if self.joined:
+            return False
+        if self.last_idx is None and idx <= self.sc.command_delay_steps and \
+                self._join_mark is None:
+            self.joined = True               # the start of the run: the plant waited
+            return False
+        graph = (self.pub_state.get_subscription_count(),
+                 self.count_publishers(TOPICS['encoder']),
+                 self.count_publishers(TOPICS['applied_voltage']))
+        now = time.monotonic()
+        if self._join_mark is None or self._join_mark[0] != graph or graph[0] < 1:
+            self._join_mark = (graph, now)
+            return True
+        if now - self._join_mark[1] < JOIN_SETTLE_S:
+            return True
+        self.joined = True
+        self.get_logger().info(f'joined the running loop at sample {idx}')
+        return False
 
     def _plausible(self, idx, sample):
         """Magnitude checks: position range, speed, jump from the last sample."""
@@ -245,8 +284,9 @@ class ObserverNode(Node):
                 out_idx = idx + 1
             self.last_idx = idx
             self.stats['samples'] += 1
-            self.cache = (out_idx, est)
-            self._publish(out_idx, est)
+            self.cache = (out_idx, est, self.run_n)
+            self.run_n += 1
+            self._publish(*self.cache)
 
     def _lost_voltage(self, j):
         """Lockstep: voltage j can no longer come - the plant's applied-voltage stream
@@ -260,6 +300,7 @@ class ObserverNode(Node):
         self.obs.reset()
         self.last_idx = None
         self.link_k = None
+        self.run_n = 0
         self.stats['resyncs'] += 1
         self.get_logger().warn(f'voltage of sample {j} lost: restarting the estimate at '
                                f'sample {newest}')
@@ -298,14 +339,21 @@ class ObserverNode(Node):
             self.link_k = m
             self.last_idx = m
             self.stats['samples'] += 1
-            self.cache = (m, est)
-            self._publish(m, est)
+            self.cache = (m, est, self.run_n)
+            self.run_n += 1
+            self._publish(*self.cache)
 
-    def _publish(self, idx, est):
+    def _publish(self, idx, est, age):
+        """Estimate ``est`` stamped sample ``idx``; ``age``: estimates before it since
+        the estimate (re)started, sent as time_from_start (age x ts) - the controller's
+        watch recovers on it (supervisor.ObserverWatch)."""
         sc = self.sclock
+        if self.first_sample is None:
+            self.first_sample = idx         # this process's first (the launcher's outage)
         m = self._m_state                 # first: the controller waits for this one
         sc.to_msg(idx, m.header.stamp)
         set_point(m, est.position, est.velocity, est.acceleration, est.disturbance)
+        sc.duration_to_msg(age, m.points[0].time_from_start)
         self.pub_state.publish(m)
         a = self._m_acc
         sc.to_msg(idx, a.header.stamp)
@@ -321,6 +369,8 @@ class ObserverNode(Node):
         values['injected_encoder_losses'] = self.link.dropped
         values['loop_rate_hz'] = self.rate_meter.rate(self.stats['samples'])
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
+        values['first_sample'] = -1 if self.first_sample is None else self.first_sample
+        values['pid'] = os.getpid()
         values.update(self.hop.summary('hop_encoder'))
         values['theta_hat'] = ' '.join(f'{v:.6g}' for v in self.obs.theta)
         level = DiagnosticStatus.OK
