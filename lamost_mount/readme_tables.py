@@ -19,7 +19,8 @@ TOPIC_ROWS = (
      'vector.x: commanded voltage [V]; stamp = the sample time it acts from'),
     ('observer_state', 'observer → controller, recorder',
      "one point for 'azimuth': positions θ̂ [rad], velocities θ̂' [rad/s], accelerations "
-     "θ̂'' [rad/s²], effort d̂ disturbance at the motor shaft [N·m]"),
+     "θ̂'' [rad/s²], effort d̂ disturbance at the motor shaft [N·m], time_from_start: age "
+     "of the estimate (time since the observer started or restarted it) [s]"),
     ('observer_acceleration', 'observer → (tools)', "accel.angular.z: θ̂'' [rad/s²]"),
     ('observer_disturbance', 'observer → (tools)',
      'wrench.torque.z: d̂, total disturbance at the motor shaft [N·m]'),

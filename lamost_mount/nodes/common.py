@@ -15,7 +15,9 @@ the encoder sample they derive from (t_k = k / rate_hz, the plant's /clock):
 
 A JointTrajectory here holds one point for joint 'azimuth': positions [rad],
 velocities [rad/s], accelerations [rad/s^2], effort = disturbance torque at the
-motor shaft [N*m]; header.stamp is the time the point is for. One message per
+motor shaft [N*m]; header.stamp is the time the point is for. On
+/mount/observer/state, time_from_start is the age of the estimate (time since
+the observer started or restarted it; the controller's watch recovers on it). One message per
 hop carries what the next node needs: each remote publish costs 90-150 us in
 rclpy here, so the controller waits for one message, not two.
 """
