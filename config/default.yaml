@@ -47,6 +47,8 @@
     encoder_position_limit_arcsec: 1300000.0
     # an encoder velocity, or a position jump per sample, beyond this speed is refused as absurd (10 deg/s) [arcsec/s]; a finite number in (0.0, 1000000000.0]
     encoder_speed_limit_arcsec_s: 36000.0
+    # drive slew-rate limit |du/dt| (0: off); applied after clamping (the observer then takes the applied voltage from the plant, not the command) [V/s]; a finite number in [0.0, 1000000000.0]
+    voltage_rate_limit: 0.0
 plant:
   ros__parameters:
     # RK4 integration sub-steps per sample; an integer in [1, 1000]
@@ -63,8 +65,6 @@ plant:
     structural_mode_fraction: 0.3
     # damping ratio of the structural mode; a finite number in [0.0, 1.0]
     structural_mode_damping: 0.02
-    # drive slew-rate limit |du/dt| (0: off); applied after clamping [V/s]; a finite number in [0.0, 1000000000.0]
-    voltage_rate_limit: 0.0
     # realtime: with no valid command for this many samples the drive goes to its safe state (0 V) until commands return [samples]; an integer in [1, 100000]
     command_timeout_periods: 20
     # a command beyond factor * voltage_limit is refused as absurd (below it is clamped); a finite number in [1.0, 1000000.0]

@@ -153,14 +153,21 @@ class MountPlant:
             return lim if u > 0 else -lim
         return u
 
-    def step(self, u, dt):
-        """Apply voltage u [V] (clamped, slew-limited) for dt [s]; return it."""
+    def limit(self, u, dt):
+        """The voltage the drive applies over the next dt [s] for command u [V]:
+        clamped, then slew-limited from the voltage applied last (what step
+        applies; no state change - the nodes publish it before they step)."""
         u = self.clamp(u)
-        if not (dt > 0 and math.isfinite(dt)):
-            raise ValueError(f'plant: dt must be finite and > 0, got {dt!r}')
         if self.rate_limit > 0:
             du = self.rate_limit * dt
             u = min(self.u + du, max(self.u - du, u))
+        return u
+
+    def step(self, u, dt):
+        """Apply voltage u [V] (clamped, slew-limited) for dt [s]; return it."""
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f'plant: dt must be finite and > 0, got {dt!r}')
+        u = self.limit(u, dt)
         self.u = u
         tw = self.wind.torque(self.t) if self.wind is not None else 0.0
         h = dt / self.substeps

@@ -165,8 +165,9 @@ PARAMS = (
        lo=0.01, hi=0.99),
     _p('structural_mode_damping', PLANT, 0.02, 'damping ratio of the structural mode', '',
        hi=1.0, **_NONNEG),
-    _p('voltage_rate_limit', PLANT, 0.0,
-       'drive slew-rate limit |du/dt| (0: off); applied after clamping', 'V/s', hi=1.0e9,
+    _p('voltage_rate_limit', COMMON, 0.0,
+       'drive slew-rate limit |du/dt| (0: off); applied after clamping (the observer '
+       'then takes the applied voltage from the plant, not the command)', 'V/s', hi=1.0e9,
        **_NONNEG),
     _p('command_timeout_periods', PLANT, 20,
        'realtime: with no valid command for this many samples the drive goes to its safe '

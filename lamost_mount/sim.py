@@ -82,7 +82,7 @@ class ServoLoop:
         line = self.command_link.line
         if not line:
             return self.plant.u
-        return line[0] if line[0] is not None else self.plant.clamp(self.u_hold)
+        return self.plant.limit(line[0] if line[0] is not None else self.u_hold, self.ts)
 
     def _estimate(self, k, y):
         """Observer output for sample k, or None during an outage."""

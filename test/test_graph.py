@@ -250,3 +250,18 @@ def test_baselines_in_the_graph_reproduce_offline(domain, controller):
     assert 'failure' not in m, m
     assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
     assert m['observer_samples'] == m['samples_recorded']
+
+
+def test_slew_rate_limit_in_the_graph_reproduces_offline(domain):
+    """With voltage_rate_limit binding (20 V/ms against the HOSM's 48 V switching
+    steps) the plant publishes the slew-limited voltage it applies and the
+    observer predicts with it, as the offline loop does: bit for bit."""
+    sc = Scenario(duration_s=2.0, settle_s=1.0, voltage_rate_limit=20000.0)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    off, _ = simulate(sc)
+    nominal, _ = simulate(sc.replace(voltage_rate_limit=0.0))
+    assert off['voltage_rms'] < 0.9 * nominal['voltage_rms']         # the limit binds
+    assert 'failure' not in m, m
+    for key in ('position_error_rms_arcsec', 'disturbance_estimate_nrmse', 'voltage_rms'):
+        assert m[key] == off[key], key
+    assert_no_node_left(domain)

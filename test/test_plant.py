@@ -118,3 +118,13 @@ def test_structural_mode_off_is_the_rigid_plant():
     b, _ = simulate(Scenario(duration_s=1.0, settle_s=0.5, structural_mode_hz=0.0,
                              structural_mode_fraction=0.5))
     assert a['position_error_rms_arcsec'] == b['position_error_rms_arcsec']
+
+
+def test_slew_limit_is_what_step_applies_and_limit_changes_nothing():
+    p = MountPlant.from_scenario(Scenario(voltage_rate_limit=10000.0))   # 10 V per ms
+    assert p.limit(30.0, 1e-3) == 10.0 and p.u == 0.0                   # no state change
+    assert p.step(30.0, 1e-3) == 10.0 and p.u == 10.0
+    assert p.limit(-100.0, 1e-3) == 0.0                                 # clamp, then slew
+    assert p.limit(1e6, 1e-3) == 20.0
+    with pytest.raises(ValueError):
+        p.limit(float('nan'), 1e-3)

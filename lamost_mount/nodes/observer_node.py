@@ -98,7 +98,8 @@ class ObserverNode(Node):
         self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
                                  self._on_applied, sub_qos(self.sc))
         command_faults = sc.command_drop_probability > 0 or sc.command_extra_delay_s > 0
-        if not self.realtime and not command_faults:
+        # with a slew-rate limit the applied voltage is not clamp(command): the plant's word
+        if not self.realtime and not command_faults and sc.voltage_rate_limit == 0:
             # lockstep: the voltage over [t_j, t_j+1) is clamp(command of sample
             # j - command_delay_steps); taking it from the command (which reaches
             # the plant and this node at once) keeps the plant's applied-voltage

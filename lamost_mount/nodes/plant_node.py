@@ -278,7 +278,7 @@ class PlantNode(Node):
             v = self.link.line.popleft()
             if v is not None:
                 self.u_hold = v
-            self.u_next = self.plant.clamp(self.u_hold)
+            self.u_next = self.plant.limit(self.u_hold, self.sclock.ts)
             self._publish_applied(k, self.u_next)
 
     def _publish_clock(self, k):
@@ -371,7 +371,7 @@ class PlantNode(Node):
         else:
             if u is not None:
                 self.u_hold = u
-            u_apply = applied_prev = self.plant.clamp(self.u_hold)
+            u_apply = applied_prev = self.plant.limit(self.u_hold, self.sclock.ts)
         self.plant.step(u_apply, self.sclock.ts)
         self.k += 1
         self._maybe_checkpoint()
@@ -446,7 +446,7 @@ class PlantNode(Node):
         was none for command_timeout_periods samples (the safe state)."""
         latest = self._latest
         stale = latest is None or k - 1 - latest[0] >= self.sc.command_timeout_periods
-        return (0.0 if stale else self.plant.clamp(latest[1])), stale
+        return self.plant.limit(0.0 if stale else latest[1], self.sclock.ts), stale
 
     def _release_delayed(self):
         """Realtime: commands held for the injected delay arrive now."""
