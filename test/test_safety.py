@@ -4,6 +4,8 @@ import signal
 import subprocess
 import time
 
+import pytest
+
 from geometry_msgs.msg import Vector3Stamped
 
 from conftest import ros_env
@@ -101,3 +103,38 @@ def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
             extra.wait(timeout=20)
         graph.stop()
     assert_no_node_left(domain)
+
+
+def test_checkpoint_loader_refuses_foreign_globals(tmp_path):
+    """A pickle that would run code (os.system) is refused by name; a plant state
+    the node writes loads back."""
+    import io
+    import os
+    import pickle
+    from collections import deque
+
+    from lamost_mount.encoder import Encoder
+    from lamost_mount.link import LossyLink
+    from lamost_mount.nodes.plant_node import load_checkpoint
+    from lamost_mount.plant import MountPlant
+    from lamost_mount.scenario import Scenario
+    import numpy as np
+
+    class Evil:
+        def __reduce__(self):
+            return (os.system, (f'touch {tmp_path}/pwned',))
+    for bad in (Evil(), {'k': 1, 'x': Evil()}):
+        with pytest.raises(pickle.UnpicklingError, match='refusing (posix|os).system'):
+            load_checkpoint(io.BytesIO(pickle.dumps(bad)))
+    assert not (tmp_path / 'pwned').exists()
+    with pytest.raises(pickle.UnpicklingError, match='not a plant state'):
+        load_checkpoint(io.BytesIO(pickle.dumps([1, 2])))
+    sc = Scenario(command_drop_probability=0.1, command_extra_delay_s=0.002)
+    plant = MountPlant.from_scenario(sc)
+    plant.step(3.0, 1e-3)
+    st = {'k': 7, 'plant': plant, 'link': LossyLink.from_scenario(sc, 'command'),
+          'encoder': Encoder(1e-7, 1e-6, np.random.default_rng(3), 1e-8),
+          'answered': deque([1, 2])}
+    back = load_checkpoint(io.BytesIO(pickle.dumps(st, protocol=pickle.HIGHEST_PROTOCOL)))
+    assert back['k'] == 7 and back['plant'].theta == plant.theta
+    assert back['encoder'].measure(0.0, 0.0) == st['encoder'].measure(0.0, 0.0)

@@ -56,6 +56,43 @@ WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
 START_SETTLE_S = 0.5           # the matched graph must hold this long before the start
 
 
+class CheckpointUnpickler(pickle.Unpickler):
+    """Unpickles a checkpoint, refusing every global but the types a plant state
+    is made of (lamost_mount classes, deque, numpy arrays and random streams): a
+    foreign file at checkpoint_file cannot run code (os.system, eval, ...) - it
+    raises pickle.UnpicklingError naming what it asked for."""
+
+    NUMPY = {('numpy', 'dtype'), ('numpy', 'ndarray'),
+             ('numpy._core.numeric', '_frombuffer'), ('numpy.core.numeric', '_frombuffer'),
+             ('numpy._core.multiarray', '_reconstruct'),
+             ('numpy.core.multiarray', '_reconstruct'),
+             ('numpy.random._pickle', '__bit_generator_ctor'),
+             ('numpy.random._pickle', '__generator_ctor'),
+             ('numpy.random.bit_generator', 'SeedSequence'),
+             ('numpy.random.bit_generator', '__pyx_unpickle_SeedSequence'),
+             ('numpy.random._pcg64', 'PCG64'), ('numpy.random._pcg64', 'PCG64DXSM'),
+             ('numpy.random._mt19937', 'MT19937'), ('numpy.random._philox', 'Philox'),
+             ('numpy.random._sfc64', 'SFC64')}
+
+    def find_class(self, module, name):
+        if (module, name) in self.NUMPY or (module, name) == ('collections', 'deque'):
+            return super().find_class(module, name)
+        if module == 'lamost_mount' or module.startswith('lamost_mount.'):
+            obj = super().find_class(module, name)
+            if isinstance(obj, type) and obj.__module__ == module:
+                return obj                   # a class of ours, rebuilt from its __dict__
+        raise pickle.UnpicklingError(f'checkpoint: refusing {module}.{name} (not a '
+                                     'plant-state type; not a file the plant wrote?)')
+
+
+def load_checkpoint(fh):
+    """The state dict of a checkpoint file (CheckpointUnpickler)."""
+    st = CheckpointUnpickler(fh).load()
+    if not isinstance(st, dict) or 'k' not in st:
+        raise pickle.UnpicklingError('checkpoint: not a plant state')
+    return st
+
+
 class PlantNode(Node):
     """The mount servo plant with its encoder."""
 
@@ -184,7 +221,7 @@ class PlantNode(Node):
 
     def _load_checkpoint(self, path):
         with open(path, 'rb') as fh:
-            st = pickle.load(fh)               # our own file (see README, Security)
+            st = load_checkpoint(fh)           # only our own types (see README, Security)
         self.k = self.k0 = self.resumed_from = st['k']
         self.plant, self.encoder, self.link = st['plant'], st['encoder'], st['link']
         self.u_hold, self.u_next = st['u_hold'], st['u_next']
