@@ -379,13 +379,15 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     m['injected_command_losses'] = int(num('injected_command_losses'))
     m['safe_state_entries'] = int(num('safe_state_entries'))
     ctl = recorder_status.get('controller', {})
-    for key in ('degraded_entries', 'degraded_exits', 'degraded_commands'):
+    for key in ('degraded_entries', 'degraded_exits', 'degraded_commands',
+                'last_degraded_sample', 'recovered_at_sample'):
         try:
             m[key] = int(ctl.get(key, 0))
         except ValueError:
             m[key] = 0
     obs = recorder_status.get('observer', {})
     m['injected_encoder_losses'] = int(float(obs.get('injected_encoder_losses', 0)))
+    m['observer_resyncs'] = int(float(obs.get('resyncs', 0)))
     if failure:
         m['failure'] = failure
         m['logs'] = log_dir

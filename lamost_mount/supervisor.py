@@ -21,10 +21,12 @@ observer estimate):
 
 Recovery: realtime, ``recovery_periods`` estimates in a row that are not
 stale by the same rule (k - j <= timeout_periods); lockstep, an estimate of a
-sample after the one the degraded law took over at, from an estimate that
-has run for ``recovery_periods`` samples without a restart. The observer
+sample after the one the degraded law took over at that is the
+``recovery_periods``-th of the observer's current estimate run (age
+recovery_periods - 1: no restart of the estimate in between). The observer
 node sends that age with each estimate (time_from_start of its point, in
-sample periods): a restarted observer that lost a voltage starts its
+sample periods; a publisher that leaves it 0 never ends the degraded law in
+lockstep): a restarted observer that lost a voltage starts its
 estimate again from the newest sample (observer_node._lost_voltage; seen
 right after it joins, when Fast DDS can drop samples to a late-joining
 reliable reader, eProsima/Fast-DDS#3822), and the controller's own

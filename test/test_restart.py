@@ -53,7 +53,9 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
     what follows it does not: the restarted observer joins at one sample, the
     degraded law waits for its estimates from there (lockstep pacing), and the
     nominal law takes over on its observer_recovery_periods-th estimate - so the
-    degraded commands are the missing samples plus recovery_periods - 1,
+    degraded law ends right before that estimate's sample, and (unless the new
+    observer restarted its estimate) the degraded commands are the missing
+    samples plus recovery_periods - 1,
     and the recovery is the offline simulator's (0.6 s; measured 0.6 s in 6 runs,
     outages 0.9-2.8 s; 0.6-2.2 s before the pacing, when the degraded law ran the
     plant on while the controller's reader was still matching the new writer)."""
@@ -66,9 +68,15 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
     assert m['degraded_commands'] > 100
     (ev,) = m['interruptions']
     assert ev['error_max_during_arcsec'] < 0.5                 # held, not lost
-    # one more when the dying observer's last estimate reached the recorder, not the controller
+    # paced: the degraded law answered up to the sample before the recovering estimate's,
+    # not beyond (the plant was not run ahead of the new observer)
+    assert m['last_degraded_sample'] == m['recovered_at_sample'] - 1, m
+    # and that estimate came recovery_periods estimates into the observer's run: the
+    # degraded commands are the missing samples + recovery_periods - 1 (+1 when the dying
+    # observer's last estimate reached the recorder, not the controller; more when the new
+    # observer restarted its estimate after it joined, counted as its resyncs)
     extra = m['degraded_commands'] - (ev['missing_samples'] + sc.observer_recovery_periods - 1)
-    assert extra in (0, 1), m['degraded_commands']
+    assert extra in (0, 1) or m['observer_resyncs'] > 0, m
     assert ev['recovery_s'] is not None and ev['recovery_s'] <= 2.0
     assert_no_node_left(domain)
 

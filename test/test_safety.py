@@ -126,6 +126,13 @@ def test_checkpoint_loader_refuses_foreign_globals(tmp_path):
     for bad in (Evil(), {'k': 1, 'x': Evil()}):
         with pytest.raises(pickle.UnpicklingError, match='refusing (posix|os).system'):
             load_checkpoint(io.BytesIO(pickle.dumps(bad)))
+
+    class Launch:                           # the package's own process starter
+        def __reduce__(self):
+            from lamost_mount.launch import Graph
+            return (Graph, ('p', None, str(tmp_path), ['plant'], ()))
+    with pytest.raises(pickle.UnpicklingError, match='refusing lamost_mount.launch.Graph'):
+        load_checkpoint(io.BytesIO(pickle.dumps({'k': 1, 'g': Launch()})))
     assert not (tmp_path / 'pwned').exists()
     with pytest.raises(pickle.UnpicklingError, match='not a plant state'):
         load_checkpoint(io.BytesIO(pickle.dumps([1, 2])))

@@ -10,11 +10,17 @@ Stale or out-of-order estimates are refused and counted; a repeated estimate
 (the plant re-sent a sample) is answered with the same command.
 
 It also reads the encoder: when the observer's estimate goes stale
-(supervisor.ObserverWatch: observer_timeout_periods samples in realtime, the
-plant's re-send of a sample in lockstep) it answers each encoder sample with
-the degraded law (degraded_law, supervisor.DegradedLaw) and reports it on
-/diagnostics (WARN 'DEGRADED'); after observer_recovery_periods fresh
-estimates in a row the nominal law takes over again.
+(supervisor.ObserverWatch: observer_timeout_periods samples in realtime, two
+re-sends of a sample by the plant in lockstep) it answers each encoder sample
+with the degraded law (degraded_law, supervisor.DegradedLaw) and reports it on
+/diagnostics (WARN 'DEGRADED'). Realtime: after observer_recovery_periods
+fresh estimates in a row the nominal law takes over again. Lockstep: once
+estimates come again the degraded law holds each encoder sample until its
+estimate is there (the restarted observer sets the pace), and the nominal law
+takes over on the estimate that is observer_recovery_periods estimates into
+the observer's run (its age, time_from_start). Diagnostics
+last_degraded_sample / recovered_at_sample show the hand-over (lockstep:
+recovered_at_sample = last_degraded_sample + 1, the plant was not run ahead).
 
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
@@ -82,7 +88,8 @@ class ControllerNode(Node):
         self.err_sum2 = 0.0
         self.err_n = 0
         self.stats = dict(commands=0, rejected_invalid=0, rejected_stale=0, duplicates=0,
-                          rejected_future=0, rejected_absurd=0, degraded_commands=0)
+                          rejected_future=0, rejected_absurd=0, degraded_commands=0,
+                          last_degraded_sample=-1, recovered_at_sample=-1)
         self.watch = ObserverWatch(sc.observer_timeout_periods, sc.observer_recovery_periods,
                                    lockstep=sc.mode == 'lockstep', ts=sc.ts)
         self.fallback = DegradedLaw(sc.degraded_law, sc)
@@ -156,17 +163,19 @@ class ControllerNode(Node):
             self.fallback.release()
             self.get_logger().info(f'observer estimates fresh again at sample {k}: '
                                    'nominal law')
-        held, self.held = self.held, None
-        if held is None or held[0] != k:
-            self.held = held
-            return                                   # this sample was answered
+        held = self.held
         if not recovered:
-            self._degraded_answer(*held)             # lockstep: it waited for this one
-            return
-        # the sample waited for the estimate that completes the recovery: nominal law
-        if self.measured:
-            self._store(self.encs, k, held[1])
-        self._store(self.states, idx, sample)
+            if held is not None and held[0] == k:
+                self._degraded_answer(*held)         # lockstep: it waited for this one
+            return                                   # else: this sample was answered
+        # recovered: the nominal law answers from here - a sample waiting for its
+        # estimate goes to it (this estimate, or a later one it now waits for)
+        self.held = None
+        self.stats['recovered_at_sample'] = k
+        if held is not None and self.measured:
+            self._store(self.encs, held[0], held[1])
+        if self.last_idx is None or idx > self.last_idx:
+            self._store(self.states, idx, sample)
 
     def _on_truth(self, msg):
         sample = trajectory_sample(msg)
@@ -198,6 +207,7 @@ class ControllerNode(Node):
         was = self.watch.degraded
         if self.uses_observer and self.watch.note_encoder(idx, time.monotonic()):
             if not was:
+                self.held = None
                 self.get_logger().warn(f'observer estimate stale at sample {idx}: '
                                        f'degraded law {self.sc.degraded_law!r}')
             if cmd == self.last_idx:
@@ -220,6 +230,7 @@ class ControllerNode(Node):
         ref_cmd = self.ref.derivatives(cmd * self.sclock.ts)
         u = self.fallback.compute(ref_cmd, pos, vel, self.u_avg)
         self.stats['degraded_commands'] += 1
+        self.stats['last_degraded_sample'] = idx
         self._answer(cmd, u, ref_cmd, pos)
 
     # ------------------------------------------------------------------ control

@@ -12,7 +12,9 @@ realtime: a thread ticks at t0 + k/rate_hz on the monotonic clock (absolute
     are not there in time are counted as late; those that never come as missed.
 
 Every command is validated: non-finite, future-stamped or stale ones are
-refused and counted; the voltage is clamped to +-voltage_limit.
+refused and counted; the voltage is clamped to +-voltage_limit and, with
+voltage_rate_limit, slew-limited (what is applied is published on
+/mount/applied_voltage).
 
 Restart: with checkpoint_file set, the whole state (plant, encoder and wind
 random streams, command path, counters) is pickled there every
@@ -58,9 +60,10 @@ START_SETTLE_S = 0.5           # the matched graph must hold this long before th
 
 class CheckpointUnpickler(pickle.Unpickler):
     """Unpickles a checkpoint, refusing every global but the types a plant state
-    is made of (lamost_mount classes, deque, numpy arrays and random streams): a
-    foreign file at checkpoint_file cannot run code (os.system, eval, ...) - it
-    raises pickle.UnpicklingError naming what it asked for."""
+    is made of (an exact list: the plant's classes, deque, numpy arrays and
+    random streams): a foreign file at checkpoint_file cannot run code
+    (os.system, eval, the package's process launcher, ...) - it raises
+    pickle.UnpicklingError naming what it asked for."""
 
     NUMPY = {('numpy', 'dtype'), ('numpy', 'ndarray'),
              ('numpy._core.numeric', '_frombuffer'), ('numpy.core.numeric', '_frombuffer'),
@@ -74,13 +77,16 @@ class CheckpointUnpickler(pickle.Unpickler):
              ('numpy.random._mt19937', 'MT19937'), ('numpy.random._philox', 'Philox'),
              ('numpy.random._sfc64', 'SFC64')}
 
+    #: the plant state's own classes: constructors without side effects (a file
+    #: may call them with its own arguments - nothing else of the package, e.g.
+    #: launch.Graph, which starts processes)
+    OURS = {('lamost_mount.plant', 'MountPlant'), ('lamost_mount.friction', 'LuGreFriction'),
+            ('lamost_mount.wind', 'WindTorque'), ('lamost_mount.encoder', 'Encoder'),
+            ('lamost_mount.link', 'LossyLink'), ('collections', 'deque')}
+
     def find_class(self, module, name):
-        if (module, name) in self.NUMPY or (module, name) == ('collections', 'deque'):
+        if (module, name) in self.NUMPY or (module, name) in self.OURS:
             return super().find_class(module, name)
-        if module == 'lamost_mount' or module.startswith('lamost_mount.'):
-            obj = super().find_class(module, name)
-            if isinstance(obj, type) and obj.__module__ == module:
-                return obj                   # a class of ours, rebuilt from its __dict__
         raise pickle.UnpicklingError(f'checkpoint: refusing {module}.{name} (not a '
                                      'plant-state type; not a file the plant wrote?)')
 
@@ -480,7 +486,8 @@ class PlantNode(Node):
 
     def _realtime_voltage(self, k):
         """(voltage over [t_k, t_k+1), stale): the newest command, or 0 V when there
-        was none for command_timeout_periods samples (the safe state)."""
+        was none for command_timeout_periods samples (the safe state; with a
+        slew-rate limit the drive ramps down to it)."""
         latest = self._latest
         stale = latest is None or k - 1 - latest[0] >= self.sc.command_timeout_periods
         return self.plant.limit(0.0 if stale else latest[1], self.sclock.ts), stale
