@@ -205,7 +205,9 @@ class ObserverNode(Node):
         voltages - to hold still for JOIN_SETTLE_S of wall time (discovery is
         two-sided: a controller that has not yet matched this writer would get
         the first estimates late, in a burst, after the degraded law had run the
-        plant on; seen ~1000 samples late). It then starts at the newest sample,
+        plant on; seen ~1000 samples late) and for the voltage stream to be
+        current (the voltage its next step needs has come; seen ~200 samples
+        late with delay compensation). It then starts at the newest sample,
         and the controller's degraded law waits for its estimates from there
         (supervisor.ObserverWatch.wait_for_estimate)."""
         if self.joined:
@@ -222,6 +224,10 @@ class ObserverNode(Node):
             self._join_mark = (graph, now)
             return True
         if now - self._join_mark[1] < JOIN_SETTLE_S:
+            return True
+        # and the voltages flow: the one the first step needs is already here
+        # (else the first estimates wait for a late burst while the loop runs on)
+        if (idx if self.sc.delay_compensation else idx - 1) not in self.applied:
             return True
         self.joined = True
         self.get_logger().info(f'joined the running loop at sample {idx}')
