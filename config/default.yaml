@@ -167,7 +167,7 @@ controller:
     hosm_beta2: 2.0
     # law while the observer's estimate is stale: 'levant' (HOSM on Levant's differentiator of the encoder), 'pid' (robust PID on the encoder) or 'zero' (0 V); see supervisor.py; one of 'levant', 'pid', 'zero'
     degraded_law: 'levant'
-    # realtime: no estimate for this many encoder samples -> degraded law (lockstep: the plant's re-send of a sample) [samples]; an integer in [1, 100000]
+    # realtime: no estimate for this many encoder samples -> degraded law (lockstep: four re-sends of a sample by the plant) [samples]; an integer in [1, 100000]
     observer_timeout_periods: 5
     # fresh estimates needed in a row before the nominal law takes over again [samples]; an integer in [1, 1000000]
     observer_recovery_periods: 500

@@ -388,6 +388,10 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     obs = recorder_status.get('observer', {})
     m['injected_encoder_losses'] = int(float(obs.get('injected_encoder_losses', 0)))
     m['observer_resyncs'] = int(float(obs.get('resyncs', 0)))
+    # samples the observer never got (it stepped over them: lockstep then differs
+    # from the offline loop) and voltages it had to replace
+    m['observer_gaps'] = int(float(obs.get('gaps', 0)))
+    m['observer_voltage_mismatch'] = int(float(obs.get('voltage_mismatch', 0)))
     if failure:
         m['failure'] = failure
         m['logs'] = log_dir

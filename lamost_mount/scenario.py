@@ -298,7 +298,7 @@ PARAMS = (
        'see supervisor.py', choices=('levant', 'pid', 'zero')),
     _p('observer_timeout_periods', CONTROLLER, 5,
        'realtime: no estimate for this many encoder samples -> degraded law (lockstep: '
-       "the plant's re-send of a sample)", 'samples', lo=1, hi=100000),
+       "four re-sends of a sample by the plant)", 'samples', lo=1, hi=100000),
     _p('observer_recovery_periods', CONTROLLER, 500,
        'fresh estimates needed in a row before the nominal law takes over again',
        'samples', lo=1, hi=1000000),

@@ -15,9 +15,14 @@ observer estimate):
   timeout_periods sample periods of wall time (the second condition keeps a
   controller that is itself behind on its queues - a restarted process
   warming up - from calling a live observer stale);
-* lockstep: the plant re-sent sample k twice (its watchdog saw no command for
-  2 x 0.25 s wall) and no estimate came in between: time is frozen there, so
-  the re-sends are the timeout (one re-send can be a loaded machine).
+* lockstep: the plant re-sent sample k RESENDS = 4 times (its watchdog saw no
+  command for 4 x 0.25 s wall) and no estimate came in between: time is
+  frozen there, so the re-sends are the timeout. One or two re-sends are not
+  a dead observer: a loaded machine, or a reader that has not yet matched a
+  restarted node's writer (seen: a resumed plant's first sample reached the
+  observer only after the second re-send - with 2 the controller then went
+  degraded for that sample and the run left the offline result). A restarted
+  observer process takes 1-5 s anyway.
 
 Recovery: realtime, ``recovery_periods`` estimates in a row that are not
 stale by the same rule (k - j <= timeout_periods); lockstep, an estimate of a
@@ -41,7 +46,7 @@ lockstep, so its recovery run is ``recovery_periods`` simulated samples
 whatever the wall-clock speed of the processes (without it the degraded
 law ran the plant ahead while the new observer caught up, and the
 simulated length of the degraded period - and the tracking recovery - then
-depended on the machine's load). Two re-sends of a sample without its
+depended on the machine's load). RESENDS re-sends of a sample without its
 estimate end the pacing (the observer is gone again). After recovery the
 nominal law waits for estimates as always.
 
@@ -89,7 +94,7 @@ class ObserverWatch:
         self.fresh_k = None                     # lockstep: newest sample of the fresh run
         self.paced = False                      # lockstep, degraded: wait for estimates
 
-    RESENDS = 2                # lockstep: re-sends of one sample that mean stale
+    RESENDS = 4                # lockstep: re-sends of one sample that mean stale
 
     def note_encoder(self, k, now=None):
         """Encoder sample k arrived (again if re-sent) at ``now`` [s, monotonic; None:

@@ -112,14 +112,13 @@ def test_watch_degrades_after_the_timeout_and_recovers_after_fresh_estimates():
         assert not w.note_state(k)
     w.note_encoder(18)
     assert w.note_state(18) and not w.degraded and w.exits == 1
-    # lockstep: frozen time; two re-sends of a sample without its estimate
+    # lockstep: frozen time; RESENDS (4) re-sends of a sample without its estimate
     ws = ObserverWatch(5, 3, lockstep=True)
-    assert not ws.note_encoder(0)            # before the first estimates: start-up, wait
-    assert not ws.note_encoder(0) and not ws.note_encoder(0)
+    assert not any(ws.note_encoder(0) for _ in range(6))   # before the first estimates: wait
     for k in range(3):
         ws.note_encoder(k)
         ws.note_state(k)
-    assert not ws.note_encoder(3) and not ws.note_encoder(3)
+    assert not any(ws.note_encoder(3) for _ in range(4))   # the sample and 3 re-sends
     assert ws.note_encoder(3)
     # lockstep recovery: consecutive estimates after the entry sample; a repeat
     # does not count twice, a gap (the observer restarted its estimate) restarts the count
@@ -134,7 +133,8 @@ def test_watch_degrades_after_the_timeout_and_recovers_after_fresh_estimates():
     for k in range(3):
         wa.note_encoder(k)
         wa.note_state(k, age=k)
-    wa.note_encoder(3), wa.note_encoder(3)
+    for _ in range(4):
+        wa.note_encoder(3)
     assert wa.note_encoder(3)
     assert not wa.note_state(5, age=0) and not wa.note_state(7, age=0)   # restarted again
     assert not wa.note_state(8, age=1)

@@ -10,7 +10,7 @@ Stale or out-of-order estimates are refused and counted; a repeated estimate
 (the plant re-sent a sample) is answered with the same command.
 
 It also reads the encoder: when the observer's estimate goes stale
-(supervisor.ObserverWatch: observer_timeout_periods samples in realtime, two
+(supervisor.ObserverWatch: observer_timeout_periods samples in realtime, four
 re-sends of a sample by the plant in lockstep) it answers each encoder sample
 with the degraded law (degraded_law, supervisor.DegradedLaw) and reports it on
 /diagnostics (WARN 'DEGRADED'). Realtime: after observer_recovery_periods
