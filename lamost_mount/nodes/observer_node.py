@@ -49,7 +49,7 @@ from .common import (DIAG_QOS, JOINT, PUB_QOS, TOPICS, publish_status, finite, H
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
 KEEP = 200          # applied voltages kept (samples)
-JOIN_SETTLE_S = 0.5  # lockstep restart: the graph must hold this long before the start
+JOIN_SETTLE_S = 1.0  # lockstep restart: the graph must hold this long before the start
 
 
 class ObserverNode(Node):
@@ -205,7 +205,8 @@ class ObserverNode(Node):
         voltages - to hold still for JOIN_SETTLE_S of wall time (discovery is
         two-sided: a controller that has not yet matched this writer would get
         the first estimates late, in a burst, after the degraded law had run the
-        plant on; seen ~1000 samples late) and for the voltage stream to be
+        plant on; seen ~1000 samples late; with 0.5 s still 180-270 samples in
+        half the runs, none in 5 with 1 s) and for the voltage stream to be
         current (the voltage its next step needs has come; seen ~200 samples
         late with delay compensation). It then starts at the newest sample,
         and the controller's degraded law waits for its estimates from there
