@@ -178,8 +178,8 @@ def markdown(results):
         def f(x, d=2):
             return '–' if x is None else (f'{x:.{d}f}' if isinstance(x, float) else str(x))
         lines += ['', '**faults in the graph** (sine; recovery = time after the node is back '
-                  'until every 0.2 s window of the error is below 1.5× the worst window '
-                  'before the fault)',
+                  'until the first 1 s in which every 0.2 s window of the error is below '
+                  '1.5× the worst window before the fault)',
                   '', '| run | RMS ″ | max ″ | back at s | samples without it | max ″ while out '
                   '| recovery s | degraded cmds | safe-state entries | commands lost |',
                   '|---|---|---|---|---|---|---|---|---|---|']

@@ -13,8 +13,9 @@ resumes from its checkpoint (plant_node.py, saved in the run's log
 directory), the observer and the controller start fresh; the metrics list every interruption (``interruptions``: node,
 exit code, simulated and wall time of the death, of the restart and of the
 node's first output after it) and the time the tracking error took to come
-back within its range before the fault (``recovery_s``: until every 0.2 s
-window's RMS is below 1.5 x the worst window before; metrics.recovery_time).
+back within its range before the fault (``recovery_s``: until the first 1 s
+in which every 0.2 s window's RMS is below 1.5 x the worst window before;
+metrics.recovery_time).
 ``--fault NODE@T`` kills NODE (SIGKILL) when the simulation reaches T s, to
 study exactly that. A plant that dies before its first checkpoint ends the
 run (reported).
@@ -42,6 +43,7 @@ from .sim import build_parser, scenario_from_args
 NODES = ('plant', 'observer', 'controller')
 DISCOVERY_TIMEOUT_S = 30.0
 RESPAWNABLE = ('plant', 'observer', 'controller')
+RECOVERY_HOLD_S = 1.0      # recovery_s: back within range for this long
 MAX_RESTARTS = 5
 #: the topic each node publishes per sample (its first output after a restart)
 OUTPUT_OF = {'plant': 'truth', 'observer': 'observer_state', 'controller': 'reference'}
@@ -462,7 +464,8 @@ def _interruptions(events, recorder, col, sc):
             ev['error_max_during_arcsec'] = (float(np.max(np.abs(err[during])))
                                              if during.any() else 0.0)
             upto = t < until                     # up to the next fault
-            ev['recovery_s'] = recovery_time(t[upto], err[upto], ev['back_sim_s'], threshold)
+            ev['recovery_s'] = recovery_time(t[upto], err[upto], ev['back_sim_s'], threshold,
+                                             hold_s=RECOVERY_HOLD_S)
             # error profile after the node came back: RMS of each 0.5 s window
             prof = []
             for i in range(10):

@@ -66,18 +66,31 @@ def window_rms(t, error, start, end, window_s=0.2):
     return out
 
 
-def recovery_time(t, error, t_from, threshold, window_s=0.2):
+def recovery_time(t, error, t_from, threshold, window_s=0.2, hold_s=None):
     """Seconds after ``t_from`` until the tracking error is back within ``threshold``.
 
-    The error is cut into windows of ``window_s`` from t_from on; the result is
-    the end of the last window whose RMS exceeds threshold, minus t_from (0.0
-    if none does), or None if the final window still exceeds it (not recovered
-    by the end of the run). The launcher's threshold is 1.5 x the worst window
-    before the fault: "back within what it was before". One unit throughout."""
+    The error is cut into windows of ``window_s`` from t_from on. Without
+    ``hold_s``: the end of the last window whose RMS exceeds threshold, minus
+    t_from (0.0 if none does), or None if the final window still exceeds it.
+    With ``hold_s`` (a settling time with a hold): the start of the first run
+    of hold_s / window_s windows in a row all within threshold, or None if
+    there is none by the end of the run - a later, unrelated excursion (a
+    realtime loop on a loaded machine has them without any fault) does not
+    move it. The launcher's threshold is 1.5 x the worst window before the
+    fault, "back within what it was before", with a 1 s hold. One unit
+    throughout."""
     t = np.asarray(t, dtype=float)
     end_t = float(t[-1]) + (t[1] - t[0] if t.size > 1 else 0.0) if t.size else t_from
     wins = window_rms(t, error, t_from, end_t, window_s)
     if not wins:
+        return None
+    if hold_s is not None:
+        need = max(1, int(round(hold_s / window_s)))
+        run = 0
+        for i, v in enumerate(wins):
+            run = run + 1 if v <= threshold else 0
+            if run >= need:
+                return (i + 1 - run) * window_s
         return None
     bad = [i for i, v in enumerate(wins) if v > threshold]
     if not bad:

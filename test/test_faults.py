@@ -193,3 +193,11 @@ def test_recovery_time_is_the_end_of_the_last_window_above_the_threshold():
     assert recovery_time(t, e, 0.0, 1.0) == pytest.approx(1.4)      # window 1.2-1.4
     assert recovery_time(t, np.full_like(t, 0.1), 0.0, 1.0) == 0.0
     assert recovery_time(t, np.where(t > 4.5, 10.0, 0.1), 0.0, 1.0) is None
+    # with a hold: the first 1 s all within range; a later excursion does not count
+    late = np.where((t < 1.3) | ((t > 3.0) & (t < 3.1)), 10.0, 0.1)
+    assert recovery_time(t, late, 0.0, 1.0) == pytest.approx(3.2)
+    assert recovery_time(t, late, 0.0, 1.0, hold_s=1.0) == pytest.approx(1.4)
+    short = np.where((t < 1.3) | ((t > 2.0) & (t < 2.1)), 10.0, 0.1)   # 0.6 s good only
+    assert recovery_time(t, short, 0.0, 1.0, hold_s=1.0) == pytest.approx(2.2)
+    assert recovery_time(t, np.where(t > 4.5, 10.0, 0.1), 0.0, 1.0, hold_s=1.0) == 0.0
+    assert recovery_time(t, np.full_like(t, 10.0), 0.0, 1.0, hold_s=1.0) is None

@@ -87,10 +87,12 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
 
 def test_realtime_controller_restart_restores_tracking(domain):
     """Realtime 250 Hz: controller killed -> drive in its safe state (0 V) -> restarted
-    -> tracking back within its range before the fault (every 0.2 s window below 1.5x
-    the worst one before) within 6 s of its first command (measured 2.0-4.4 s in 5 runs: at 0 V
-    the mount drifts 6-22" in the ~2 s outage, and the realtime loop, with its late
-    commands, takes longer than the offline one, 0.5 s, to pull that back)."""
+    -> tracking back within its range before the fault (for 1 s every 0.2 s window below
+    1.5x the worst one before) within 6 s of its first command (measured 0.4-3.2 s in 4
+    runs: at 0 V the mount drifts 6-60" in the outage, and the realtime loop, with its late
+    commands, takes longer than the offline one, 0.5 s, to pull that back. Without the 1 s
+    hold - until the last window above it - 3.0-5.6 s and once never in 7 runs: the
+    realtime loop here has excursions of its own, fault or not)."""
     sc = Scenario(mode='realtime', rate_hz=250.0, delay_compensation=True,
                   duration_s=12.0, settle_s=2.0, command_timeout_periods=5)
     m = run_graph(sc, domain_id=domain, progress=False, faults=[('controller', 5.0)])
