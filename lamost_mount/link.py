@@ -71,6 +71,11 @@ class LossyLink:
             return True
         return False
 
+    def idle(self):
+        """Nothing is sent this sample (no loss draw); return what arrives now."""
+        self.line.append(None)
+        return self.line.popleft()
+
     def transmit(self, value):
         """Send this sample's value; return what arrives now (None: nothing)."""
         self.line.append(None if self.lost() else value)

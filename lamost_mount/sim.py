@@ -125,11 +125,8 @@ class ServoLoop:
             self.u_avg += self.avg_gain * (u_cmd - self.u_avg)
         if est is None:
             est = self.observer.coast()
-        if u_cmd is None:                    # nothing sent: the drive holds what it has
-            self.command_link.line.append(None)
-            v = self.command_link.line.popleft()
-        else:
-            v = self.command_link.transmit(u_cmd)
+        # nothing sent: the drive holds what it has
+        v = self.command_link.idle() if u_cmd is None else self.command_link.transmit(u_cmd)
         if v is not None:
             self.u_hold = v
         u = self.plant.step(self.u_hold, self.ts)

@@ -22,6 +22,7 @@ hop carries what the next node needs: each remote publish costs 90-150 us in
 rclpy here, so the controller waits for one message, not two.
 """
 import math
+import os
 import signal
 import sys
 import time
@@ -281,11 +282,12 @@ def diag_status(name, level, message, values):
 
 
 def publish_status(pub, name, level, message, values, stamp):
-    """Publish one DiagnosticArray holding this node's status, stamped ``stamp``."""
+    """Publish one DiagnosticArray holding this node's status, stamped ``stamp``;
+    with the process id (the launcher tells a restarted process from the dead one)."""
     from diagnostic_msgs.msg import DiagnosticArray
     arr = DiagnosticArray()
     arr.header.stamp = stamp
-    arr.status = [diag_status(name, level, message, values)]
+    arr.status = [diag_status(name, level, message, dict(values, pid=os.getpid()))]
     pub.publish(arr)
 
 

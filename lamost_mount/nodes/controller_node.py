@@ -25,7 +25,6 @@ recovered_at_sample = last_degraded_sample + 1, the plant was not run ahead).
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
 import math
-import os
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -286,7 +285,6 @@ class ControllerNode(Node):
         values['loop_rate_hz'] = self.rate_meter.rate(self.stats['commands'])
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values['first_sample'] = -1 if self.first_sample is None else self.first_sample
-        values['pid'] = os.getpid()
         values['estimated_tracking_error_rms_arcsec'] = (
             rad_to_arcsec(math.sqrt(self.err_sum2 / self.err_n)) if self.err_n else 0.0)
         values.update(self.hop.summary('hop_state'))

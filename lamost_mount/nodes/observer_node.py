@@ -28,7 +28,6 @@ monotonic clock.
 Run: ``ros2 run lamost_mount observer --ros-args --params-file config/default.yaml``
 """
 
-import os
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -378,7 +377,6 @@ class ObserverNode(Node):
         values['loop_rate_hz'] = self.rate_meter.rate(self.stats['samples'])
         values['last_sample'] = -1 if self.last_idx is None else self.last_idx
         values['first_sample'] = -1 if self.first_sample is None else self.first_sample
-        values['pid'] = os.getpid()
         values.update(self.hop.summary('hop_encoder'))
         values['theta_hat'] = ' '.join(f'{v:.6g}' for v in self.obs.theta)
         level = DiagnosticStatus.OK
