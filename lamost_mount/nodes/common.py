@@ -298,8 +298,15 @@ def run_node(factory, args=None):
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     rclpy.init(args=args)
-    # SIGTERM (from a launcher) shuts down like Ctrl-C.
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    # SIGTERM (from a launcher) shuts down like Ctrl-C; what the executor raises
+    # after it is part of that shutdown (seen once in CI: a take interrupted by the
+    # signal raised a RuntimeError while the context still counted as ok)
+    terminated = []
+
+    def on_term(*_):
+        terminated.append(True)
+        rclpy.try_shutdown()
+    signal.signal(signal.SIGTERM, on_term)
     node = None
     code = 0
     try:
@@ -311,7 +318,7 @@ def run_node(factory, args=None):
         except Exception:  # noqa: BLE001
             # a signal shut the context down while the executor was taking a
             # message: that is a normal shutdown, anything else is a failure
-            if rclpy.ok():
+            if rclpy.ok() and not terminated:
                 raise
     except ConfigError as exc:
         print(f'[{factory.__name__}] refused configuration: {exc}', file=sys.stderr,
