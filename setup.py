@@ -29,7 +29,7 @@ setup(
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'plot': ['matplotlib'],
         'record': ['mcap', 'mcap-ros2-support'],
-        'test': ['pytest', 'hypothesis', 'matplotlib', 'mcap', 'mcap-ros2-support', 'colcon-core', 'colcon-ros', 'colcon-bash',
+        'test': ['pytest', 'pytest-timeout', 'hypothesis', 'matplotlib', 'mcap', 'mcap-ros2-support', 'colcon-core', 'colcon-ros', 'colcon-bash',
                  'colcon-package-information'],
     },
     zip_safe=True,

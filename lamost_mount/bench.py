@@ -52,6 +52,7 @@ ROWS = (
     ('PID (aggressive, PM < 10 deg)', {'controller': 'pid', 'baseline_tuning': 'aggressive'}),
 )
 REFERENCE_ROW = ROWS[0][0]
+PARTS = ('accuracy', 'graph', 'timing', 'faults')
 ROBUSTNESS = (
     ('1 sample command delay', {'command_delay_steps': 1}),
     ('1 sample delay + compensation', {'command_delay_steps': 1,
@@ -214,6 +215,8 @@ def timing(duration, settle):
         for label, over in (('lockstep', {}), ('realtime', {'mode': 'realtime'})):
             print(f'  timing: {label} {tag}', file=sys.stderr, flush=True)
             m = run_graph(sc.replace(**over), progress=False, container=container)
+            if m.get('interrupted'):
+                return rows
             rows.append(_timing_row(f'{label} {tag}', m))
     return rows
 
@@ -241,6 +244,8 @@ def graph_faults(duration=8.0, settle=2.0):
     for label, sc, faults in fault_cases(duration, settle):
         print(f'  faults: {label}', file=sys.stderr, flush=True)
         m = run_graph(sc, progress=False, faults=faults)
+        if m.get('interrupted'):
+            break
         ev = (m.get('interruptions') or [{}])[0]
         rows.append({'run': label, 'rms': m.get('position_error_rms_arcsec', float('nan')),
                      'max': m.get('position_error_max_arcsec', float('nan')),
@@ -262,7 +267,12 @@ def main(argv=None):
     ap.add_argument('--out', default='bench', help='output folder (default: bench)')
     ap.add_argument('--no-graph', action='store_true',
                     help='skip the ROS graph check and the loop timing')
+    ap.add_argument('--only', action='append', choices=PARTS, metavar='PART',
+                    help=f'run only these parts ({", ".join(PARTS)}); repeatable')
     args = ap.parse_args(argv)
+    from .launch import STOP, stop_on_signals
+    stop_on_signals()           # SIGINT / SIGTERM: the graph run in progress stops its nodes
+    parts = set(args.only or PARTS) - ({'graph', 'timing', 'faults'} if args.no_graph else set())
     quick = args.quick
     duration, settle = (6.0, 2.0) if quick else (20.0, 5.0)
     seeds = list(range(1, 1 + (args.seeds or (2 if quick else 3))))
@@ -271,6 +281,8 @@ def main(argv=None):
             for ref in ('sine', 'slope') for rate, noise in cells]
     jobs += [(case, over, ref, 1000.0, 0.001) for case, over in ROBUSTNESS
              for ref in ('sine', 'slope')]
+    if 'accuracy' not in parts:
+        jobs = []
     total = len(jobs) * len(seeds)
     done = 0
     t0 = time.monotonic()
@@ -282,6 +294,8 @@ def main(argv=None):
     for i, (label, over, ref, rate, noise) in enumerate(jobs):
         runs = []
         for seed in seeds:
+            if STOP.is_set():
+                return 130
             sc = Scenario(duration_s=duration, settle_s=settle, rate_hz=rate,
                           position_noise_arcsec=noise, seed=seed, **over)
             runs.append(run_cell(sc, ref))
@@ -296,7 +310,7 @@ def main(argv=None):
         else:
             results['robustness'].append({'case': label, **entry})
     print(file=sys.stderr)
-    if not args.no_graph:
+    if 'graph' in parts:
         from .launch import run_graph
         sc = Scenario(duration_s=duration, settle_s=settle)
         off, _ = simulate(sc)
@@ -309,13 +323,19 @@ def main(argv=None):
                                                                'delay_compensation': True})):
             print(f'  graph: {label}', file=sys.stderr, flush=True)
             m = run_graph(sc.replace(**over), progress=False)
+            if STOP.is_set():
+                return 130
             results['graph'].append({
                 'run': label, 'rms': m.get('position_error_rms_arcsec', float('nan')),
                 'max': m.get('position_error_max_arcsec', float('nan')),
                 'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
                 'late': m['late_commands'], 'missed': m['missed_commands']})
+    if 'timing' in parts and not STOP.is_set():
         results['timing'] = timing(duration if quick else 10.0, settle)
+    if 'faults' in parts and not STOP.is_set():
         results['faults'] = graph_faults()
+    if STOP.is_set():
+        return 130
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, 'results.json'), 'w', encoding='utf-8') as fh:
         json.dump(results, fh, indent=1, sort_keys=True)

@@ -37,6 +37,7 @@ import time
 
 import numpy as np
 
+from .nodes.common import PARENT_ENV
 from .scenario import ConfigError, to_param_file
 from .sim import build_parser, scenario_from_args
 
@@ -47,6 +48,19 @@ RECOVERY_HOLD_S = 1.0      # recovery_s: back within range for this long
 MAX_RESTARTS = 5
 #: the topic each node publishes per sample (its first output after a restart)
 OUTPUT_OF = {'plant': 'truth', 'observer': 'observer_state', 'controller': 'reference'}
+
+
+#: set by SIGINT / SIGTERM (stop_on_signals): the run in progress ends cleanly
+STOP = threading.Event()
+
+
+def stop_on_signals():
+    """SIGINT and SIGTERM end the run in progress: its nodes are stopped and what
+    was measured is reported (run_graph polls STOP; the handler only sets it)."""
+    def handler(_signum, _frame):
+        STOP.set()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, handler)
 
 
 def _pdeathsig():
@@ -80,6 +94,8 @@ class Graph:
 
     def _start(self, name):
         params_file, env, extra = self._spec
+        # the node stops when its parent (this process) is gone (nodes.common.StopRequest)
+        env = dict(env, **{PARENT_ENV: str(os.getpid())})
         self.procs[name] = subprocess.Popen(
             [*self.prefix.get(name, ()), *node_command(name, params_file, extra)], env=env,
             stdout=self.logs[name],
@@ -149,9 +165,12 @@ def pick_domain_id(args_domain):
 
 
 def wait_for_graph(node, procs, timeout=DISCOVERY_TIMEOUT_S):
-    """Poll the ROS graph until the three nodes are visible; raise on timeout/death."""
+    """Poll the ROS graph until the three nodes are visible; raise on timeout/death
+    (KeyboardInterrupt on a stop request)."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
+        if STOP.is_set():
+            raise KeyboardInterrupt
         names = set(node.get_node_names())
         if all(n in names for n in NODES):
             return
@@ -234,6 +253,8 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         last_count = -1
         while True:
             time.sleep(0.05)
+            if STOP.is_set():
+                raise KeyboardInterrupt
             status = recorder.plant_status()
             if finished_at is None and status.get('finished') == 'True':
                 finished_at = time.monotonic()
@@ -299,7 +320,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
         # critical path, e.g. the observer beside hosm_levant, may lag): until complete
         # or no progress for 2 s
         mark = (-1, time.monotonic())
-        while failure is None:
+        while failure is None and not STOP.is_set():
             lagging = [v for v in recorder.raw.values()
                        if len(v) < recorder.truth_samples() - 1]
             if not lagging:
@@ -379,14 +400,21 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     m['hop_latency_us'] = hops
     m['restarts'] = {n: c for n, c in restarts.items() if c}
     m['injected_command_losses'] = int(num('injected_command_losses'))
-    m['safe_state_entries'] = int(num('safe_state_entries'))
+    for key in ('safe_state_entries', 'safe_state_exits', 'answered_commands'):
+        m[key] = int(num(key))
+    m['commands_received'] = int(num('commands'))
+    m['max_lateness_us'] = num('max_lateness_us', float('nan'))
+    (m['applied_voltage_samples'], m['applied_voltage_max_abs'],
+     m['zero_voltage_runs']) = _applied_voltage_counts(recorder)
     ctl = recorder_status.get('controller', {})
-    for key in ('degraded_entries', 'degraded_exits', 'degraded_commands',
-                'last_degraded_sample', 'recovered_at_sample'):
+    for key, name in (('degraded_entries',) * 2, ('degraded_exits',) * 2,
+                      ('degraded_commands',) * 2, ('last_degraded_sample',) * 2,
+                      ('recovered_at_sample',) * 2, ('degraded_from_sample',) * 2,
+                      ('commands', 'controller_commands')):
         try:
-            m[key] = int(ctl.get(key, 0))
+            m[name] = int(ctl.get(key, 0))
         except ValueError:
-            m[key] = 0
+            m[name] = 0
     obs = recorder_status.get('observer', {})
     m['injected_encoder_losses'] = int(float(obs.get('injected_encoder_losses', 0)))
     m['observer_resyncs'] = int(float(obs.get('resyncs', 0)))
@@ -402,6 +430,15 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
             os.unlink(os.path.join(log_dir, name))
         os.rmdir(log_dir)
     return m
+
+
+def _applied_voltage_counts(recorder):
+    """(recorded applied-voltage samples, largest |V|, runs of 0 V): the safe-state
+    entries as the recorder saw them (metrics.zero_runs)."""
+    from .metrics import zero_runs
+    applied = recorder.series(('applied_voltage',))['applied_voltage']
+    volts = [applied[i][0] for i in sorted(applied)]
+    return len(applied), max(map(abs, volts), default=0.0), zero_runs(volts)
 
 
 def _note_first_samples(events, recorder):
@@ -429,7 +466,9 @@ def _interruptions(events, recorder, col, sc):
     ends = [e['died_sim_s'] for e in events[1:]] + [float('inf')]
     calm_from = sc.settle_s           # the pre-fault baseline starts after the last recovery
     for ev, until in zip(events, ends):
+        first = ev.get('_first_sample')
         ev = {k: v for k, v in ev.items() if not k.startswith('_')}
+        ev['first_sample'] = first             # the restarted node's own first output
         name = ev['node']
         # first output of the node after its death (sample indices, not float times)
         # the old process's stream runs on a little past the launcher's view of the
@@ -448,7 +487,6 @@ def _interruptions(events, recorder, col, sc):
             last = before[-1] if before else died_k
             after = [i for i in near if i > last]
             back = after[0] if after else None
-        first = ev.get('_first_sample')
         if first is not None and first > last and (back is None or first < back):
             back = first                 # the node's own word: the recorder missed some
         ev['back_sim_s'] = back * sc.ts if back is not None else None
@@ -544,12 +582,7 @@ def main(argv=None):
     except ConfigError as exc:
         print(f'lamost-mount-launch: {exc}', file=sys.stderr)
         return 2
-    stop = {'n': 0}
-
-    def on_term(signum, frame):
-        stop['n'] += 1
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, on_term)
+    stop_on_signals()
     refs = ['sine', 'slope'] if args.reference == 'both' else [sc.reference]
     results = []
     for ref in refs:
@@ -562,7 +595,7 @@ def main(argv=None):
                       plot=args.plot, faults=faults, respawn=not args.no_respawn)
         print(format_graph_summary(m), flush=True)
         results.append(m)
-        if 'failure' in m or m.get('interrupted'):
+        if 'failure' in m or m.get('interrupted') or STOP.is_set():
             break
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:

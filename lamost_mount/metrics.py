@@ -2,8 +2,6 @@
 
 All inputs SI; position errors are reported in arcsec (edge units).
 """
-import math
-
 import numpy as np
 
 from .units import rad_to_arcsec
@@ -46,10 +44,6 @@ def compute_metrics(t, error, d_true, d_hat, acc_true, acc_hat, voltage, settle_
         'voltage_rms': rms(np.asarray(voltage)[w]),
         'samples_scored': int(np.count_nonzero(w)),
     }
-
-
-def all_finite(metrics):
-    return all(math.isfinite(v) for v in metrics.values() if isinstance(v, float))
 
 
 def window_rms(t, error, start, end, window_s=0.2):
@@ -98,3 +92,15 @@ def recovery_time(t, error, t_from, threshold, window_s=0.2, hold_s=None):
     if bad[-1] == len(wins) - 1:
         return None
     return (bad[-1] + 1) * window_s
+
+
+def zero_runs(voltage):
+    """Runs of exactly 0 V after the drive first moved: how often the drive was put in
+    its safe state, as seen in the applied voltage (a switching law never commands
+    exactly 0 V)."""
+    v = np.asarray(voltage, dtype=float)
+    moved = np.flatnonzero(v != 0.0)
+    if moved.size == 0:
+        return 0
+    z = (v[moved[0]:] == 0.0).astype(int)
+    return int(np.count_nonzero(np.diff(z) == 1))

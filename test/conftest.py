@@ -99,3 +99,15 @@ def probe(domain):
     p = Probe(domain)
     yield p
     p.close()
+
+
+#: test modules whose tests start nodes or DDS participants
+ROS_MODULES = {'test_graph', 'test_restart', 'test_safety', 'test_multihost', 'test_record',
+               'test_shutdown'}
+
+
+def pytest_collection_modifyitems(items):
+    """Mark the tests that start ROS 2 (``-m "not ros"`` runs the rest in seconds)."""
+    for item in items:
+        if item.module.__name__ in ROS_MODULES or 'domain' in item.fixturenames:
+            item.add_marker(pytest.mark.ros)

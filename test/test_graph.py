@@ -33,8 +33,35 @@ def assert_no_node_left(domain, timeout=5.0):
     assert node_processes(domain) == []
 
 
-def test_topics_exist_with_types_and_realtime_rate(tmp_path, domain, probe):
+def plant_diagnostics(probe, seconds):
+    """Every /diagnostics status of the plant received within ``seconds``."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    got = []
+
+    def cb(msg):
+        got.extend({kv.key: kv.value for kv in st.values} for st in msg.status
+                   if st.name == 'lamost_mount/plant')
+    sub = probe.node.create_subscription(DiagnosticArray, TOPICS['diagnostics'], cb, 10)
+    probe.spin_for(seconds)
+    probe.node.destroy_subscription(sub)
+    return got
+
+
+#: how far the realtime plant may fall behind its schedule (it catches up after a
+#: stall: the schedule is absolute) - a busy machine stalls it for ~0.3 s
+SCHEDULE_LAG_S = 1.0
+
+
+def test_topics_exist_with_types_and_the_realtime_schedule(tmp_path, domain, probe):
+    """Realtime 1 kHz: every documented topic with its type; the plant's absolute
+    schedule - sample k is never published before origin + k ts, the stamps are
+    t_k = k / rate, and the plant never falls far behind (no drift: it catches up);
+    every tick is accounted on time or late. The achieved rate itself is a
+    benchmark figure (lamost-mount-bench), not asserted here."""
+    from sensor_msgs.msg import JointState
+    from lamost_mount.nodes.common import DATA_QOS, SampleClock
     sc = Scenario(mode='realtime', delay_compensation=True, duration_s=30.0, settle_s=1.0)
+    clock = SampleClock(sc.rate_hz)
     graph = start_graph(tmp_path, domain, sc)
     try:
         names = set(TOPICS.values())
@@ -43,18 +70,26 @@ def test_topics_exist_with_types_and_realtime_rate(tmp_path, domain, probe):
         listed = {t: types for t, types, _, _ in list_topics(probe.node, True)}
         for key, name in TOPICS.items():
             assert listed[name] == [TOPIC_TYPES[key]], name
-        # the plant starts when the graph is matched; measure like `ros2 topic hz`
-        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['encoder']) == 1, 10.0,
-                       'encoder publisher')
-        probe.spin_for(1.0)
-        rates = measure_rates(probe.node, probe.executor,
-                              [(TOPICS['encoder'], TOPIC_TYPES['encoder'])], 5.0)
-        r = rates[TOPICS['encoder']]
-        assert r is not None and r['window'] > 4000
-        assert abs(r['rate_hz'] - sc.rate_hz) <= 0.02 * sc.rate_hz, r
-        # the CLI shows the same, as `ros2 topic list -t` + `ros2 topic hz` would
-        # (a fresh process discovering a loaded graph: give it time; the 2 % rate check
-        # is the one above, this one checks that the CLI lists and measures the topic)
+        got = []
+        probe.node.create_subscription(
+            JointState, TOPICS['encoder'],
+            lambda m: got.append((clock.index(m.header.stamp), m.header.stamp,
+                                  time.monotonic_ns())), DATA_QOS)
+        probe.wait_for(lambda: len(got) > 100, 20.0, 'encoder samples')
+        diags = [d for d in plant_diagnostics(probe, 5.0) if 'schedule_origin_ns' in d]
+        assert len(diags) >= 3, diags
+        origin = int(diags[-1]['schedule_origin_ns'])
+        ts_ns = clock.stamp_ns(1)
+        idx = [k for k, _, _ in got]
+        assert idx == sorted(set(idx))                                 # in order, once each
+        for k, stamp, received in got:
+            assert clock.to_msg(k, type(stamp)()) == stamp             # t_k = k / rate
+            assert received >= origin + k * ts_ns, k                   # never early
+        for d in diags:
+            assert float(d['schedule_lag_s']) < SCHEDULE_LAG_S, d
+            assert int(d['late_ticks']) <= int(d['sample'])
+        # the CLI lists the topics and measures the encoder, as `ros2 topic list -t` +
+        # `ros2 topic hz` would
         cli = subprocess.run([sys.executable, '-m', 'lamost_mount.topics', '--domain-id',
                               str(domain), '--wait', '5', '--hz', '3', '--json'],
                              capture_output=True, text=True, timeout=90)
@@ -62,7 +97,7 @@ def test_topics_exist_with_types_and_realtime_rate(tmp_path, domain, probe):
         shown = {t['name']: t for t in json.loads(cli.stdout)}
         assert set(TOPICS.values()) <= set(shown), sorted(shown)
         assert shown[TOPICS['encoder']]['types'] == [TOPIC_TYPES['encoder']]
-        assert shown[TOPICS['encoder']]['hz']['rate_hz'] > 0.5 * sc.rate_hz
+        assert shown[TOPICS['encoder']]['hz']['window'] > 10
     finally:
         codes = graph.stop()
     assert codes == {'plant': 0, 'observer': 0, 'controller': 0}

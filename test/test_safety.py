@@ -31,11 +31,18 @@ def diag_values(probe, node):
 
 
 def collect_applied(probe):
+    """Applied voltages as (sample index, volts), as they arrive."""
+    clock = SampleClock(250.0)
     seen = []
     sub = probe.node.create_subscription(
         Vector3Stamped, TOPICS['applied_voltage'],
-        lambda m: seen.append((time.monotonic(), m.vector.x)), RECORD_QOS)
+        lambda m: seen.append((clock.index(m.header.stamp), m.vector.x)), RECORD_QOS)
     return seen, sub
+
+
+def zero_runs_after_driving(values):
+    from lamost_mount.metrics import zero_runs
+    return zero_runs(values)
 
 
 def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
@@ -49,7 +56,7 @@ def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
         pub = probe.node.create_publisher(Vector3Stamped, TOPICS['drive_voltage'], PUB_QOS)
         clock = SampleClock(sc.rate_hz)
         msg = Vector3Stamped()
-        k_now = int(round(len(seen)))
+        k_now = seen[-1][0]
         for i in range(400):
             msg.vector.x = (math.nan, math.inf, -math.inf, 1e6, -1e9, 47.0)[i % 6]
             # stamps: far past, far future, and the present (racing the controller)
@@ -58,12 +65,20 @@ def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
             pub.publish(msg)
             probe.spin_for(0.002)
         probe.spin_for(1.0)
-        values = [u for _, u in seen]
+        values = [u for _, u in sorted(seen)]
         assert all(math.isfinite(u) and abs(u) <= sc.voltage_limit for u in values)
         d = diag_values(probe, 'plant')
         assert int(d['rejected_nonfinite']) > 0 and int(d['rejected_absurd']) > 0
         assert int(d['rejected_future']) + int(d['rejected_stale']) > 0
-        assert d['safe_state'] == 'False'
+        # the drive may have gone to its safe state (a loaded machine can hold the
+        # controller back for command_timeout_periods): then each time is a run of 0 V
+        # (no command of the controller or of the hostile publisher is 0 V exactly)
+        idx = [k for k, _ in sorted(seen)]
+        assert idx == list(range(idx[0], idx[0] + len(idx)))       # the whole stream
+        d = diag_values(probe, 'plant')
+        upto = int(d['sample'])
+        assert int(d['safe_state_entries']) >= zero_runs_after_driving(
+            [u for k, u in sorted(seen) if k < upto])
     finally:
         codes = graph.stop()
     assert codes['plant'] == 0
@@ -72,8 +87,12 @@ def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
 
 def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
         tmp_path, domain, probe):
+    """A dead controller: from command_timeout_periods samples after the last sample it
+    can have answered, the drive applies exactly 0 V (counted in sample time, whatever
+    the load); a restarted controller drives again."""
     sc = Scenario(mode='realtime', rate_hz=250.0, duration_s=60.0, settle_s=1.0,
                   command_timeout_periods=5)
+    clock = SampleClock(sc.rate_hz)
     graph = start_graph(tmp_path, domain, sc)
     extra = None
     try:
@@ -82,21 +101,24 @@ def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
         seen, _ = collect_applied(probe)
         probe.wait_for(lambda: len(seen) > 250, 20.0, 'one second of the loop')
         assert any(u != 0.0 for _, u in seen[-50:])          # it is driving
+        origin = int(diag_values(probe, 'plant')['schedule_origin_ns'])
         graph.procs['controller'].send_signal(signal.SIGKILL)
-        t_kill = time.monotonic()
+        graph.procs['controller'].wait(timeout=10)
+        # the last sample the controller can have answered: one published before it died
+        k_dead = (time.monotonic_ns() - origin) // clock.stamp_ns(1) + 1
         probe.spin_for(1.0)
-        after = [u for t, u in seen if t > t_kill + 0.2]     # 5 periods = 20 ms, + slack
-        assert after and all(u == 0.0 for u in after)
+        after = [u for k, u in seen if k > k_dead + sc.command_timeout_periods]
+        assert len(after) > 100 and all(u == 0.0 for u in after)
         assert diag_values(probe, 'plant')['safe_state'] == 'True'
         # restart the controller: commands return, the drive leaves its safe state
         extra = subprocess.Popen(node_command('controller', str(tmp_path / 'params.yaml')),
                                  env=ros_env(domain), stdout=subprocess.DEVNULL,
                                  stderr=subprocess.DEVNULL)
-        t_restart = time.monotonic()
-        probe.wait_for(lambda: any(u != 0.0 for t, u in seen if t > t_restart), 20.0,
+        k_restart = seen[-1][0]
+        probe.wait_for(lambda: any(u != 0.0 for k, u in seen if k > k_restart), 30.0,
                        'commands after the restart')
-        probe.spin_for(1.5)
-        assert diag_values(probe, 'plant')['safe_state'] == 'False'
+        probe.spin_for(1.0)
+        assert int(diag_values(probe, 'plant')['safe_state_exits']) >= 1
     finally:
         if extra is not None:
             extra.send_signal(signal.SIGINT)

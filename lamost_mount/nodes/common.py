@@ -292,46 +292,86 @@ def publish_status(pub, name, level, message, values, stamp):
 
 
 # ----------------------------------------------------------------------- entry point
-def run_node(factory, args=None):
-    """Init, spin, clean shutdown (KeyboardInterrupt / ExternalShutdownException)."""
+#: the launcher puts its process id here; a node whose parent is no longer that
+#: process (the launcher was killed) stops as on SIGTERM
+PARENT_ENV = 'LAMOST_MOUNT_PARENT_PID'
+#: after a stop request the process ends within this time even if the clean
+#: shutdown hangs (SIGALRM, whose default action ends the process)
+GRACE_S = 1.5
+SPIN_TIMEOUT_S = 0.1
+
+
+class StopRequest:
+    """SIGINT, SIGTERM or the launcher's death ask the process to stop.
+
+    The signal handler only sets a flag (taking rclpy's locks inside a handler
+    can deadlock with the code it interrupted); the spin loop polls it. The
+    first request arms a backstop timer so the process ends within GRACE_S."""
+
+    def __init__(self):
+        self.requested = False
+        self.why = None
+        parent = os.environ.get(PARENT_ENV, '')
+        self.parent = int(parent) if parent.isdigit() else None
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum, _frame):
+        self.request(signal.Signals(signum).name)
+
+    def request(self, why):
+        if not self.requested:
+            self.requested = True
+            self.why = why
+            signal.setitimer(signal.ITIMER_REAL, GRACE_S)
+
+    def poll(self):
+        """True once a stop was requested (or the launcher that started us is gone)."""
+        if not self.requested and self.parent is not None and os.getppid() != self.parent:
+            self.request('parent exited')
+        return self.requested
+
+
+def run_nodes(factories, args=None, name='node'):
+    """Init, spin the nodes ``factories()`` make until a stop request, clean shutdown.
+
+    Returns the exit status: 0, or 2 for a refused configuration."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
-    # SIGTERM (from a launcher) shuts down like Ctrl-C; what the executor raises
-    # after it is part of that shutdown (seen once in CI: a take interrupted by the
-    # signal raised a RuntimeError while the context still counted as ok)
-    terminated = []
-
-    def on_term(*_):
-        terminated.append(True)
-        rclpy.try_shutdown()
-    signal.signal(signal.SIGTERM, on_term)
-    node = None
+    stop = StopRequest()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    nodes = []
     code = 0
     try:
-        node = factory()
         executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        try:
-            executor.spin()
-        except Exception:  # noqa: BLE001
-            # a signal shut the context down while the executor was taking a
-            # message: that is a normal shutdown, anything else is a failure
-            if rclpy.ok() and not terminated:
-                raise
+        for factory in factories:
+            nodes.append(factory())
+            executor.add_node(nodes[-1])
+        while not stop.poll() and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
     except ConfigError as exc:
-        print(f'[{factory.__name__}] refused configuration: {exc}', file=sys.stderr,
-              flush=True)
+        print(f'[{name}] refused configuration: {exc}', file=sys.stderr, flush=True)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:  # noqa: BLE001
+        # a stop request can interrupt a take inside the executor: part of the shutdown
+        if not stop.requested:
+            raise
     finally:
-        if node is not None:
+        stop.request(stop.why or 'end')           # the backstop covers the clean-up too
+        for node in nodes:
             try:
                 node.close()
             except Exception:  # noqa: BLE001 - best effort at shutdown
                 pass
             node.destroy_node()
         rclpy.try_shutdown()
-    return code
+    return code         # the backstop stays armed until the process has ended
+
+
+def run_node(factory, args=None):
+    """``main`` of a node executable: :func:`run_nodes` with one node."""
+    return run_nodes([factory], args, factory.__name__)

@@ -292,6 +292,7 @@ class ControllerNode(Node):
         values['hosm_law'] = self.sc.hosm_law
         values['degraded'] = self.watch.degraded
         values['degraded_entries'] = self.watch.entries
+        values['degraded_from_sample'] = -1 if self.watch.entry_k is None else self.watch.entry_k
         values['degraded_exits'] = self.watch.exits
         values['degraded_law'] = self.sc.degraded_law
         level = DiagnosticStatus.OK

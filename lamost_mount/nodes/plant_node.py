@@ -128,7 +128,8 @@ class PlantNode(Node):
         self._delayed = HeldQueue(sc.command_extra_delay_s)   # realtime: (index, volts)
         self.stats = dict(commands=0, rejected_nonfinite=0, rejected_stale=0,
                           rejected_future=0, rejected_absurd=0, late_commands=0,
-                          safe_state_entries=0, missed_commands=0, resent=0, late_ticks=0)
+                          safe_state_entries=0, safe_state_exits=0, missed_commands=0,
+                          resent=0, late_ticks=0, max_lateness_us=0.0)
         self._latest = None                  # realtime: (index, volts)
         self.safe_state = False              # realtime watchdog tripped
         self._published = -1                 # realtime: newest sample published
@@ -176,6 +177,7 @@ class PlantNode(Node):
             self.create_timer(WATCHDOG_S, self._watchdog, clock=steady)
         self._thread = None
         self._stop = threading.Event()
+        self.origin_ns = None                # realtime: sample k is due at origin + k ts
 
     # ------------------------------------------------------------------ start-up
     def _try_start(self):
@@ -445,17 +447,22 @@ class PlantNode(Node):
 
     def _realtime_ticks(self):
         ts_ns = int(round(1e9 / self.sc.rate_hz))
-        t0 = time.monotonic_ns() + 10 * ts_ns
+        # absolute schedule: sample k is due at origin + k ts (monotonic clock, the
+        # same for every process of the host; reported as schedule_origin_ns)
+        self.origin_ns = time.monotonic_ns() + 10 * ts_ns - self.k0 * ts_ns
         while not self._stop.is_set() and self.k < self.n_steps:
             k = self.k
-            deadline = t0 + (k - self.k0) * ts_ns
+            deadline = self.origin_ns + k * ts_ns
             remaining = deadline - time.monotonic_ns()
             if remaining > 300_000:
                 time.sleep((remaining - 200_000) / 1e9)
             while time.monotonic_ns() < deadline:
                 pass
-            if time.monotonic_ns() - deadline > ts_ns // 2:
+            lateness = time.monotonic_ns() - deadline
+            if lateness > ts_ns // 2:
                 self.stats['late_ticks'] += 1
+            if lateness / 1000.0 > self.stats['max_lateness_us']:
+                self.stats['max_lateness_us'] = lateness / 1000.0
             self._release_delayed()
             latest = self._latest
             if k > 0 and (latest is None or latest[0] < k - 1):
@@ -466,6 +473,8 @@ class PlantNode(Node):
                 self.stats['safe_state_entries'] += 1
                 self.get_logger().warn(f'no command for {self.sc.command_timeout_periods} '
                                        'samples: safe state (0 V)')
+            elif self.safe_state and not stale:
+                self.stats['safe_state_exits'] += 1
             self.safe_state = stale and latest is not None
             # the applied voltage first: the observer's prediction needs it
             self._publish_applied(k, u)
@@ -532,6 +541,12 @@ class PlantNode(Node):
                       if self._wall_start else 0.0)
         values.update(self.stats)
         values['injected_command_losses'] = self.link.dropped
+        values['answered_commands'] = self._answered
+        if self.origin_ns is not None and not self.finished:
+            values['schedule_origin_ns'] = self.origin_ns
+            # how far behind its schedule the plant is (the next sample's due time)
+            due = self.origin_ns + self.k * self.sclock.stamp_ns(1)
+            values['schedule_lag_s'] = max(0.0, (time.monotonic_ns() - due) / 1e9)
         if self._latency_us:
             lat = sorted(self._latency_us)
             values['loop_latency_median_us'] = lat[len(lat) // 2]

@@ -101,10 +101,12 @@ class RecorderNode(Node):
         with self.lock:
             return dict(self.diagnostics.get(f'lamost_mount/{node}', {}))
 
-    def series(self):
-        """{key: {sample index: value}} of everything recorded so far."""
+    def series(self, keys=tuple(RECORDED)):
+        """{key: {sample index: value}} of what was recorded so far (every recorded
+        topic, or those of ``keys``)."""
         out = {}
-        for key, mtype in RECORDED.items():
+        for key in keys:
+            mtype = RECORDED[key]
             table = {}
             for data in list(self.raw[key]):
                 msg = deserialize_message(data, mtype)
