@@ -405,7 +405,7 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     m['commands_received'] = int(num('commands'))
     m['max_lateness_us'] = num('max_lateness_us', float('nan'))
     (m['applied_voltage_samples'], m['applied_voltage_max_abs'],
-     m['zero_voltage_runs']) = _applied_voltage_counts(recorder)
+     m['zero_voltage_runs']) = _applied_voltage_counts(recorder, int(num('first_command_tick')))
     ctl = recorder_status.get('controller', {})
     for key, name in (('degraded_entries',) * 2, ('degraded_exits',) * 2,
                       ('degraded_commands',) * 2, ('last_degraded_sample',) * 2,
@@ -432,13 +432,15 @@ def run_graph(sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
     return m
 
 
-def _applied_voltage_counts(recorder):
-    """(recorded applied-voltage samples, largest |V|, runs of 0 V): the safe-state
-    entries as the recorder saw them (metrics.zero_runs)."""
+def _applied_voltage_counts(recorder, first_command_tick):
+    """(recorded applied-voltage samples, largest |V|, runs of 0 V from the plant's first
+    command on): the safe-state entries as the recorder saw them (metrics.zero_runs)."""
     from .metrics import zero_runs
     applied = recorder.series(('applied_voltage',))['applied_voltage']
-    volts = [applied[i][0] for i in sorted(applied)]
-    return len(applied), max(map(abs, volts), default=0.0), zero_runs(volts)
+    idx = sorted(applied)
+    volts = [applied[i][0] for i in idx]
+    first = next((n for n, i in enumerate(idx) if i >= first_command_tick), len(idx))
+    return len(applied), max(map(abs, volts), default=0.0), zero_runs(volts, first)
 
 
 def _note_first_samples(events, recorder):

@@ -94,13 +94,11 @@ def recovery_time(t, error, t_from, threshold, window_s=0.2, hold_s=None):
     return (bad[-1] + 1) * window_s
 
 
-def zero_runs(voltage):
-    """Runs of exactly 0 V after the drive first moved: how often the drive was put in
-    its safe state, as seen in the applied voltage (a switching law never commands
-    exactly 0 V)."""
-    v = np.asarray(voltage, dtype=float)
-    moved = np.flatnonzero(v != 0.0)
-    if moved.size == 0:
+def zero_runs(voltage, first=0):
+    """Runs of exactly 0 V in voltage[first:] (first: the sample from which the drive
+    had a command): how often the drive was put in its safe state, as seen in the
+    applied voltage (a switching law never commands exactly 0 V)."""
+    z = (np.asarray(voltage, dtype=float)[first:] == 0.0).astype(int)
+    if z.size == 0:
         return 0
-    z = (v[moved[0]:] == 0.0).astype(int)
-    return int(np.count_nonzero(np.diff(z) == 1))
+    return int(z[0] + np.count_nonzero(np.diff(z) == 1))

@@ -10,6 +10,7 @@ from geometry_msgs.msg import Vector3Stamped
 
 from conftest import ros_env
 from lamost_mount.launch import node_command
+from lamost_mount.metrics import zero_runs
 from lamost_mount.nodes.common import PUB_QOS, RECORD_QOS, TOPICS, SampleClock
 from lamost_mount.scenario import Scenario
 from test_graph import assert_no_node_left, start_graph
@@ -38,11 +39,6 @@ def collect_applied(probe):
         Vector3Stamped, TOPICS['applied_voltage'],
         lambda m: seen.append((clock.index(m.header.stamp), m.vector.x)), RECORD_QOS)
     return seen, sub
-
-
-def zero_runs_after_driving(values):
-    from lamost_mount.metrics import zero_runs
-    return zero_runs(values)
 
 
 def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
@@ -76,9 +72,10 @@ def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
         idx = [k for k, _ in sorted(seen)]
         assert idx == list(range(idx[0], idx[0] + len(idx)))       # the whole stream
         d = diag_values(probe, 'plant')
-        upto = int(d['sample'])
-        assert int(d['safe_state_entries']) >= zero_runs_after_driving(
-            [u for k, u in sorted(seen) if k < upto])
+        upto, first = int(d['sample']), int(d['first_command_tick'])
+        assert first >= 0
+        assert int(d['safe_state_entries']) >= zero_runs(
+            [u for k, u in sorted(seen) if first <= k < upto])
     finally:
         codes = graph.stop()
     assert codes['plant'] == 0

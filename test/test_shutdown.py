@@ -139,7 +139,7 @@ def test_a_killed_launcher_takes_its_nodes_with_it(domain, probe, mode):
 
 CRASH = r'''
 import sys
-from lamost_mount import launch
+from lamost_mount import bench, launch
 from lamost_mount.nodes import recorder_node
 calls = {'n': 0}
 real = recorder_node.RecorderNode.plant_status
@@ -149,13 +149,18 @@ def failing(self):
         raise RuntimeError('injected crash of the launcher')
     return real(self)
 recorder_node.RecorderNode.plant_status = failing
-sys.exit(launch.main(sys.argv[1:]))
+main = launch.main if sys.argv[1] == 'launch' else bench.main
+sys.exit(main(sys.argv[2:]))
 '''
 
 
-def test_a_crashing_launcher_stops_its_nodes(domain):
-    p = subprocess.run([sys.executable, '-c', CRASH, '--duration', '600', '--domain-id',
-                        str(domain), '--quiet'], capture_output=True, text=True, timeout=120)
+@pytest.mark.parametrize('tool,args', [
+    ('launch', ['--duration', '600', '--quiet']),
+    ('bench', ['--quick', '--only', 'faults', '--out', '/nonexistent'])])
+def test_a_crashing_launcher_or_benchmark_stops_its_nodes(domain, tool, args):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    p = subprocess.run([sys.executable, '-c', CRASH, tool, *args], capture_output=True,
+                       text=True, timeout=120, env=env)
     assert p.returncode != 0 and 'injected crash of the launcher' in p.stderr
     assert wait_gone(node_processes(domain), 5.0) is not None, node_processes(domain)
 

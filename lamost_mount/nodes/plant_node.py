@@ -129,7 +129,7 @@ class PlantNode(Node):
         self.stats = dict(commands=0, rejected_nonfinite=0, rejected_stale=0,
                           rejected_future=0, rejected_absurd=0, late_commands=0,
                           safe_state_entries=0, safe_state_exits=0, missed_commands=0,
-                          resent=0, late_ticks=0, max_lateness_us=0.0)
+                          resent=0, late_ticks=0, max_lateness_us=0.0, first_command_tick=-1)
         self._latest = None                  # realtime: (index, volts)
         self.safe_state = False              # realtime watchdog tripped
         self._published = -1                 # realtime: newest sample published
@@ -467,6 +467,8 @@ class PlantNode(Node):
             latest = self._latest
             if k > 0 and (latest is None or latest[0] < k - 1):
                 self.stats['late_commands'] += 1
+            if latest is not None and self.stats['first_command_tick'] < 0:
+                self.stats['first_command_tick'] = k       # the drive has a command from here
             # watchdog: no valid command for command_timeout_periods -> safe state
             u, stale = self._realtime_voltage(k)
             if stale and latest is not None and not self.safe_state:
