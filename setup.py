@@ -29,7 +29,7 @@ setup(
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'plot': ['matplotlib'],
         'record': ['mcap', 'mcap-ros2-support'],
-        'test': ['pytest', 'pytest-timeout', 'hypothesis', 'matplotlib', 'mcap', 'mcap-ros2-support', 'colcon-core', 'colcon-ros', 'colcon-bash',
+        'test': ['pytest', 'pytest-timeout', 'ruff', 'hypothesis', 'matplotlib', 'mcap', 'mcap-ros2-support', 'colcon-core', 'colcon-ros', 'colcon-bash',
                  'colcon-package-information'],
     },
     zip_safe=True,
@@ -41,14 +41,14 @@ setup(
     entry_points={
         'console_scripts': [
             # the nodes, as `ros2 run lamost_mount <name>` finds them ...
-            *[f'{n} = lamost_mount.nodes.{n}_node:main' for n in NODES],
+            *[f'{n} = lamost_mount.ros.{n}_node:main' for n in NODES],
             # ... and with unambiguous names on PATH
-            *[f'lamost-mount-{n} = lamost_mount.nodes.{n}_node:main' for n in NODES],
-            'lamost-mount-sim = lamost_mount.sim:main',
-            'lamost-mount-launch = lamost_mount.launch:main',
-            'lamost-mount-topics = lamost_mount.topics:main',
-            'lamost-mount-plot = lamost_mount.plot:main',
-            'lamost-mount-bench = lamost_mount.bench:main',
+            *[f'lamost-mount-{n} = lamost_mount.ros.{n}_node:main' for n in NODES],
+            'lamost-mount-sim = lamost_mount.tools.sim:main',
+            'lamost-mount-launch = lamost_mount.tools.launch:main',
+            'lamost-mount-topics = lamost_mount.tools.topics:main',
+            'lamost-mount-plot = lamost_mount.tools.plot:main',
+            'lamost-mount-bench = lamost_mount.tools.bench:main',
         ],
     },
 )

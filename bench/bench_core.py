@@ -12,12 +12,12 @@ import time
 
 import numpy as np
 
-from lamost_mount.hosm import HOSMController
-from lamost_mount.observer import AdaptiveObserver
-from lamost_mount.plant import MountPlant
-from lamost_mount.reference import make_reference
-from lamost_mount.scenario import Scenario
-from lamost_mount.sim import simulate
+from lamost_mount.core.control.hosm import HOSMController
+from lamost_mount.core.estimation.observer import AdaptiveObserver
+from lamost_mount.core.physics.plant import MountPlant
+from lamost_mount.core.control.reference import make_reference
+from lamost_mount.core.config import Scenario
+from lamost_mount.core.loop.servo import simulate
 
 
 def timed(fn, n):

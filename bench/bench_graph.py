@@ -16,9 +16,9 @@ import argparse
 import platform
 import time
 
-from lamost_mount.launch import run_graph
-from lamost_mount.scenario import Scenario
-from lamost_mount.sim import simulate
+from lamost_mount.tools.graph import run_graph
+from lamost_mount.core.config import Scenario
+from lamost_mount.core.loop.servo import simulate
 
 
 def line(label, m):

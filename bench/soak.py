@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from lamost_mount.launch import run_graph
-from lamost_mount.scenario import Scenario
+from lamost_mount.tools.graph import run_graph
+from lamost_mount.core.config import Scenario
 
 
 def rss_kib(pid):

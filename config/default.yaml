@@ -1,4 +1,4 @@
-# lamost_mount default scenario: the paper's setting (see README, "Scenario").
+# lamost_mount default scenario: the paper's setting (see README, "The scenario").
 # ROS 2 parameter file: pass to the nodes with --ros-args --params-file, or to
 # lamost-mount-sim / lamost-mount-launch with --config. Units: SI unless the key says.
 '/**':
@@ -39,7 +39,7 @@
     command_delay_steps: 0
     # observer publishes its one-step prediction (with the voltage already applied over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay; true or false
     delay_compensation: false
-    # fault injection: each command is lost with this probability (the drive holds the last command that arrived); seeded, see link.py; a finite number in [0.0, 0.9]
+    # fault injection: each command is lost with this probability (the drive holds the last command that arrived); seeded, see docs/robustness.md; a finite number in [0.0, 0.9]
     command_drop_probability: 0.0
     # fault injection: extra transport delay of every command (whole samples in lockstep and offline) [s]; a finite number in [0.0, 1.0]
     command_extra_delay_s: 0.0
@@ -69,7 +69,7 @@ plant:
     command_timeout_periods: 20
     # a command beyond factor * voltage_limit is refused as absurd (below it is clamped); a finite number in [1.0, 1000000.0]
     absurd_command_factor: 10.0
-    # the plant saves its whole state here every checkpoint_every samples; if the file exists at start-up it resumes from it (a restarted plant node, see launch.py); '' off; a string
+    # the plant saves its whole state here every checkpoint_every samples; if the file exists at start-up it resumes from it (a restarted plant node, see docs/robustness.md); '' off; a string
     checkpoint_file: ''
     # samples between two checkpoints (at most the 1000 commands of the controller's history that a resumed plant replays) [samples]; an integer in [1, 1000]
     checkpoint_every: 100
@@ -125,7 +125,7 @@ observer:
     process_noise: 3.0
     # use the measured velocity as a second output (weighted by its noise); true or false
     use_velocity: true
-    # fault injection: each encoder sample is lost on its way to the observer with this probability (a step without correction); seeded, see link.py; a finite number in [0.0, 0.9]
+    # fault injection: each encoder sample is lost on its way to the observer with this probability (a step without correction); seeded, see docs/robustness.md; a finite number in [0.0, 0.9]
     encoder_drop_probability: 0.0
     # fault injection: extra transport delay of the encoder samples (corrected late, propagated to the present; whole samples in lockstep and offline) [s]; a finite number in [0.0, 1.0]
     encoder_extra_delay_s: 0.0
@@ -151,7 +151,7 @@ controller:
     tracking_rate_arcsec_s: 15.041
     # tracking ramp offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
     tracking_offset_arcsec: 0.0
-    # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see baselines.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'
+    # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see core/control/factory.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'
     controller: 'hosm'
     # gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' (grid optimum, < 10 deg); one of 'robust', 'aggressive'
     baseline_tuning: 'robust'
@@ -165,7 +165,7 @@ controller:
     hosm_beta1: 1.0
     # outer coefficient (2 in Eq. 12); a finite number in (0.0, 1000000.0]
     hosm_beta2: 2.0
-    # law while the observer's estimate is stale: 'levant' (HOSM on Levant's differentiator of the encoder), 'pid' (robust PID on the encoder) or 'zero' (0 V); see supervisor.py; one of 'levant', 'pid', 'zero'
+    # law while the observer's estimate is stale: 'levant' (HOSM on Levant's differentiator of the encoder), 'pid' (robust PID on the encoder) or 'zero' (0 V); see docs/robustness.md; one of 'levant', 'pid', 'zero'
     degraded_law: 'levant'
     # realtime: no estimate for this many encoder samples -> degraded law (lockstep: four re-sends of a sample by the plant) [samples]; an integer in [1, 100000]
     observer_timeout_periods: 5

@@ -1,5 +1,5 @@
-"""Shared fixtures for the ROS graph tests: isolated domains, a probe node,
-node processes, and a /proc scan for leftover node processes."""
+"""Shared fixtures: isolated ROS domains, a probe node, node processes, and a /proc
+scan for leftover node processes; the unit / ros markers by folder."""
 import os
 import random
 import time
@@ -38,7 +38,7 @@ def node_processes(domain):
         try:
             with open(f'/proc/{pid}/cmdline', 'rb') as fh:
                 cmd = fh.read().decode(errors='replace')
-            if 'lamost_mount.nodes.' not in cmd and '/lib/lamost_mount/' not in cmd:
+            if 'lamost_mount.ros.' not in cmd and '/lib/lamost_mount/' not in cmd:
                 continue
             with open(f'/proc/{pid}/environ', 'rb') as fh:
                 env = fh.read().split(b'\0')
@@ -101,13 +101,9 @@ def probe(domain):
     p.close()
 
 
-#: test modules whose tests start nodes or DDS participants
-ROS_MODULES = {'test_graph', 'test_restart', 'test_safety', 'test_multihost', 'test_record',
-               'test_shutdown'}
-
-
 def pytest_collection_modifyitems(items):
-    """Mark the tests that start ROS 2 (``-m "not ros"`` runs the rest in seconds)."""
+    """test/unit: pure (``pytest -m unit``, no DDS); test/ros: the real nodes (``ros``)."""
     for item in items:
-        if item.module.__name__ in ROS_MODULES or 'domain' in item.fixturenames:
-            item.add_marker(pytest.mark.ros)
+        folder = os.path.basename(os.path.dirname(str(item.fspath)))
+        if folder in ('unit', 'ros'):
+            item.add_marker(getattr(pytest.mark, folder))

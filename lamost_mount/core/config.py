@@ -1,0 +1,484 @@
+"""The parameter schema: every tunable of a run, its default, range and unit.
+
+One schema serves the offline simulator and the ROS nodes: the nodes declare
+their parameters from it (``ParameterDescriptor`` with description and range)
+and the YAML files in ``config/`` are ROS 2 parameter files
+(``node_name: ros__parameters: ...``) that the tools read with
+``tools.paramfile.load_scenario`` (through :func:`parse_param_file`). Every rule
+between parameters is checked here (:func:`check_cross`), whichever entry point
+reads them.
+
+Sections are node names. ``/**`` holds what every node needs (the sample rate,
+the physical mount and motor, the encoder noise the observer is designed for);
+``plant``, ``observer`` and ``controller`` hold their own parameters.
+
+Units: SI unless the key says otherwise (``*_arcsec`` and ``*_arcsec_s`` are
+arcseconds and arcseconds per second, converted on use).
+"""
+from dataclasses import dataclass
+import math
+
+from .units import arcsec_to_rad
+
+COMMON = '/**'
+PLANT = 'plant'
+OBSERVER = 'observer'
+CONTROLLER = 'controller'
+SECTIONS = (COMMON, PLANT, OBSERVER, CONTROLLER)
+
+
+class ConfigError(ValueError):
+    """A configuration value was refused; the message names the key."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter: name, section, default, allowed range and meaning."""
+
+    name: str
+    section: str
+    default: object
+    description: str
+    unit: str = ''
+    lo: float = None            # lower bound (None: unbounded)
+    hi: float = None            # upper bound (None: unbounded)
+    lo_open: bool = False       # True: lo itself is not allowed
+    choices: tuple = None       # for string parameters
+
+    @property
+    def kind(self):
+        return type(self.default)
+
+    def range_text(self):
+        """Human text of the allowed values, used in every error message."""
+        if self.choices:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        if self.kind is bool:
+            return 'true or false'
+        if self.kind is str:
+            return 'a string'
+        lo = '-inf' if self.lo is None else repr(self.lo)
+        hi = 'inf' if self.hi is None else repr(self.hi)
+        left = '(' if (self.lo is None or self.lo_open) else '['
+        right = ')' if self.hi is None else ']'
+        what = 'an integer' if self.kind is int else 'a finite number'
+        return f'{what} in {left}{lo}, {hi}{right}'
+
+    def validate(self, value):
+        """Return ``value`` coerced to this parameter's type, or raise ConfigError."""
+        where = f"parameter '{self.name}'"
+        if self.kind is bool:
+            if not isinstance(value, bool):
+                raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+            return value
+        if self.kind is str:
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        if self.kind is int:
+            if isinstance(value, float):
+                if not value.is_integer():
+                    raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+                value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
+            raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        if self.hi is not None and value > self.hi:
+            raise ConfigError(f'{where} must be {self.range_text()}, got {value!r}')
+        return value
+
+
+def _p(name, section, default, description, unit='', lo=None, hi=None,
+       lo_open=False, choices=None):
+    return Param(name, section, default, description, unit, lo, hi, lo_open, choices)
+
+
+_POS = dict(lo=0.0, lo_open=True)      # strictly positive
+_NONNEG = dict(lo=0.0)                 # zero or more
+
+PARAMS = (
+    # --- shared by every node -------------------------------------------
+    _p('rate_hz', COMMON, 1000.0, 'sample rate of encoder, observer and controller',
+       'Hz', lo=10.0, hi=20000.0),
+    _p('seed', COMMON, 1, 'seed of every random source (wind, encoder noise)', '',
+       lo=0, hi=2**32 - 1),
+    _p('duration_s', COMMON, 20.0, 'length of a run in simulated time', 's', lo=0.0,
+       lo_open=True, hi=1.0e6),
+    _p('settle_s', COMMON, 5.0, 'metrics are computed over t >= settle_s', 's', lo=0.0,
+       hi=1.0e6),
+    _p('J_load', COMMON, 3.0e5, 'azimuth load inertia about its axis', 'kg*m^2',
+       hi=1.0e9, **_POS),
+    _p('gear_ratio', COMMON, 100.0, 'N: motor speed / load speed (friction drive ratio)',
+       '', hi=1.0e5, **_POS),
+    _p('J_motor', COMMON, 0.2, 'motor rotor inertia', 'kg*m^2', hi=1.0e4, **_NONNEG),
+    _p('Kt', COMMON, 10.0, 'motor torque constant', 'N*m/A', hi=1.0e4, **_POS),
+    _p('Ke', COMMON, 10.0, 'motor back-EMF constant', 'V*s/rad', hi=1.0e4, **_POS),
+    _p('R', COMMON, 2.0, 'armature resistance', 'ohm', hi=1.0e4, **_POS),
+    _p('L', COMMON, 0.01, 'armature inductance', 'H', hi=100.0, **_POS),
+    _p('voltage_limit', COMMON, 48.0, 'drive voltage limit |u| <= voltage_limit', 'V',
+       hi=1.0e4, **_POS),
+    _p('position_noise_arcsec', COMMON, 0.001, 'encoder position white noise, 1 sigma',
+       'arcsec', hi=3600.0, **_NONNEG),
+    _p('velocity_noise_model', COMMON, 'differencing',
+       "'differencing': velocity noise sigma = sqrt(2)*position sigma*rate_hz "
+       "(as if differenced from position); 'white': velocity_noise_arcsec_s",
+       choices=('differencing', 'white')),
+    _p('velocity_noise_arcsec_s', COMMON, 1.4142135623730951,
+       "velocity white noise, 1 sigma, used when velocity_noise_model is 'white'",
+       'arcsec/s', hi=1.0e6, **_NONNEG),
+    _p('mode', COMMON, 'lockstep',
+       "ROS graph timing: 'lockstep' (the plant steps when the command for the sample "
+       "arrived; reproducible) or 'realtime' (the plant runs on the wall clock)",
+       choices=('lockstep', 'realtime')),
+    _p('command_delay_steps', COMMON, 0,
+       'offline simulator and lockstep plant: a command answering sample k is applied '
+       'over [t_k+D, t_k+D+1) (realtime has at least 1 by transport)', 'samples',
+       lo=0, hi=100),
+    _p('delay_compensation', COMMON, False,
+       'observer publishes its one-step prediction (with the voltage already applied '
+       'over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay'),
+    _p('command_drop_probability', COMMON, 0.0,
+       'fault injection: each command is lost with this probability (the drive holds the '
+       'last command that arrived); seeded, see docs/robustness.md', '', lo=0.0, hi=0.9),
+    _p('command_extra_delay_s', COMMON, 0.0,
+       'fault injection: extra transport delay of every command (whole samples in '
+       'lockstep and offline)', 's', lo=0.0, hi=1.0),
+    _p('encoder_position_limit_arcsec', COMMON, 1.3e6,
+       'an encoder position beyond +-limit is refused as absurd (azimuth range +-360 deg)',
+       'arcsec', hi=1.0e9, **_POS),
+    _p('encoder_speed_limit_arcsec_s', COMMON, 3.6e4,
+       'an encoder velocity, or a position jump per sample, beyond this speed is refused '
+       'as absurd (10 deg/s)', 'arcsec/s', hi=1.0e9, **_POS),
+    # --- plant ------------------------------------------------------------
+    _p('substeps', PLANT, 10, 'RK4 integration sub-steps per sample', '', lo=1, hi=1000),
+    _p('mismatch_J', PLANT, 1.0, 'true inertia / nominal (model) inertia (robustness case)',
+       '', lo=0.1, hi=10.0),
+    _p('mismatch_Kt', PLANT, 1.0, 'true Kt / nominal, applied to Ke too (equal in SI for a '
+       'DC motor; robustness case)', '',
+       lo=0.1, hi=10.0),
+    _p('mismatch_R', PLANT, 1.0, 'true resistance / nominal (robustness case)', '',
+       lo=0.1, hi=10.0),
+    _p('structural_mode_hz', PLANT, 0.0,
+       'structural mode of the load against the driven wheel (0: rigid; robustness case)',
+       'Hz', hi=1000.0, **_NONNEG),
+    _p('structural_mode_fraction', PLANT, 0.3, 'share of J_load in the structural mode', '',
+       lo=0.01, hi=0.99),
+    _p('structural_mode_damping', PLANT, 0.02, 'damping ratio of the structural mode', '',
+       hi=1.0, **_NONNEG),
+    _p('voltage_rate_limit', COMMON, 0.0,
+       'drive slew-rate limit |du/dt| (0: off); applied after clamping (the observer '
+       'then takes the applied voltage from the plant, not the command)', 'V/s', hi=1.0e9,
+       **_NONNEG),
+    _p('command_timeout_periods', PLANT, 20,
+       'realtime: with no valid command for this many samples the drive goes to its safe '
+       'state (0 V) until commands return', 'samples', lo=1, hi=100000),
+    _p('absurd_command_factor', PLANT, 10.0,
+       'a command beyond factor * voltage_limit is refused as absurd (below it is clamped)',
+       '', lo=1.0, hi=1.0e6),
+    _p('checkpoint_file', PLANT, '',
+       "the plant saves its whole state here every checkpoint_every samples; if the file "
+       "exists at start-up it resumes from it (a restarted plant node, see docs/robustness.md); '' "
+       'off'),
+    _p('checkpoint_every', PLANT, 100, 'samples between two checkpoints (at most the 1000 '
+       "commands of the controller's history that a resumed plant replays)", 'samples', lo=1,
+       hi=1000),
+    _p('clock_every', PLANT, 1, '/clock is published every clock_every samples', 'samples',
+       lo=1, hi=100000),
+    _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('encoder_resolution_arcsec', PLANT, 0.0, 'encoder quantisation step (0: none)',
+       'arcsec', hi=3600.0, **_NONNEG),
+    _p('friction_enabled', PLANT, True, 'LuGre friction on (Eq. 3)'),
+    _p('Fc', PLANT, 300.0, 'LuGre Coulomb friction (load side)', 'N*m', **_NONNEG,
+       hi=1.0e7),
+    _p('Fs', PLANT, 400.0, 'LuGre static (break-away) friction (load side), >= Fc', 'N*m',
+       **_NONNEG, hi=1.0e7),
+    _p('stribeck_velocity', PLANT, 2.0e-5, 'LuGre Stribeck velocity', 'rad/s', hi=10.0,
+       **_POS),
+    _p('sigma0', PLANT, 3.0e8, 'LuGre bristle stiffness (load side)', 'N*m/rad',
+       hi=1.0e14, **_POS),
+    _p('sigma1', PLANT, 2.0e6, 'LuGre bristle damping (load side)', 'N*m*s/rad',
+       hi=1.0e12, **_NONNEG),
+    _p('sigma2', PLANT, 1.0e5, 'LuGre viscous friction (load side)', 'N*m*s/rad',
+       hi=1.0e12, **_NONNEG),
+    _p('wind_enabled', PLANT, True, 'wind torque on (Eqs. 1-2)'),
+    _p('wind_constant_torque', PLANT, 200.0,
+       'Davenport constant part C_T*q*A*D (Eq. 1), load side', 'N*m', lo=-1.0e7, hi=1.0e7),
+    _p('wind_gust_amplitude', PLANT, 300.0,
+       'time-varying part (Eq. 2): uniform random in +-amplitude (paper, Sec. 5)', 'N*m',
+       **_NONNEG, hi=1.0e7),
+    _p('wind_hold_s', PLANT, 0.01, 'the gust torque is redrawn every wind_hold_s', 's',
+       hi=3600.0, **_POS),
+    _p('cogging_amplitude', PLANT, 0.05,
+       'unmodeled dynamics Delta: motor cogging torque amplitude (motor shaft)', 'N*m',
+       **_NONNEG, hi=1.0e4),
+    _p('cogging_periods', PLANT, 36, 'cogging periods per motor revolution', '', lo=1,
+       hi=10000),
+    # --- observer ---------------------------------------------------------
+    _p('regressor', OBSERVER, 'scaled',
+       "disturbance model: 'scaled' (noise-aware default: [1, v_hat/v_scale]), "
+       "'constant' ([1]) or 'paper' (Eq. 13 on measured states, raw SI)",
+       choices=('scaled', 'constant', 'paper')),
+    _p('adaptation', OBSERVER, 'nlms',
+       "'nlms': normalised gradient; 'gradient': Eq. 20 law dtheta/dt = Gamma*(C xi)' e",
+       choices=('nlms', 'gradient')),
+    _p('adaptation_rate', OBSERVER, 0.1,
+       'nlms: step mu in (0, 2); gradient: Gamma (scalar times identity)', '',
+       hi=1.0e30, **_POS),
+    _p('adaptation_regularisation', OBSERVER, 1.0,
+       'nlms: nu in mu*M^T e/(nu + |M|^2), in units of noise variance', '', hi=1.0e30,
+       **_NONNEG),
+    _p('leakage', OBSERVER, 0.01, 'sigma-modification rate pulling theta_hat to 0',
+       '1/s', hi=1.0e4, **_NONNEG),
+    _p('theta_bound', OBSERVER, 100.0,
+       'projection: each theta_hat component kept in +-theta_bound', 'N*m', hi=1.0e12,
+       **_POS),
+    _p('velocity_scale', OBSERVER, 5.0e-5, "v_scale of the 'scaled' regressor", 'rad/s',
+       hi=10.0, **_POS),
+    _p('process_noise', OBSERVER, 3.0,
+       'Kalman design of the output-injection gain: white torque noise per sample '
+       '(motor shaft), 1 sigma', 'N*m', hi=1.0e6, **_POS),
+    _p('use_velocity', OBSERVER, True,
+       'use the measured velocity as a second output (weighted by its noise)'),
+    _p('encoder_drop_probability', OBSERVER, 0.0,
+       'fault injection: each encoder sample is lost on its way to the observer with this '
+       'probability (a step without correction); seeded, see docs/robustness.md', '', lo=0.0,
+       hi=0.9),
+    _p('encoder_extra_delay_s', OBSERVER, 0.0,
+       'fault injection: extra transport delay of the encoder samples (corrected late, '
+       'propagated to the present; whole samples in lockstep and offline)', 's',
+       lo=0.0, hi=1.0),
+    _p('observer_outage_start_s', OBSERVER, 0.0,
+       'offline simulator fault: the observer is lost from this time (0 with '
+       'observer_outage_s = 0: none); in the graph kill the node instead', 's',
+       hi=1.0e6, **_NONNEG),
+    _p('observer_outage_s', OBSERVER, 0.0,
+       'offline simulator fault: length of the observer outage; it restarts fresh after',
+       's', hi=1.0e6, **_NONNEG),
+    # --- controller -------------------------------------------------------
+    _p('reference', CONTROLLER, 'sine', "'sine' 10\"sin t + 10\", 'slope' 1\"t + 1\", "
+       "'tracking' constant-rate ramp", choices=('sine', 'slope', 'tracking')),
+    _p('sine_amplitude_arcsec', CONTROLLER, 10.0, 'sine reference amplitude', 'arcsec',
+       lo=-1.0e6, hi=1.0e6),
+    _p('sine_offset_arcsec', CONTROLLER, 10.0, 'sine reference offset', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('sine_omega', CONTROLLER, 1.0, 'sine reference angular frequency', 'rad/s',
+       hi=1.0e3, **_POS),
+    _p('slope_rate_arcsec_s', CONTROLLER, 1.0, 'slope reference rate', 'arcsec/s',
+       lo=-1.0e6, hi=1.0e6),
+    _p('slope_offset_arcsec', CONTROLLER, 1.0, 'slope reference offset', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('tracking_rate_arcsec_s', CONTROLLER, 15.041, 'tracking ramp rate (sidereal: 15.041)',
+       'arcsec/s', lo=-1.0e6, hi=1.0e6),
+    _p('tracking_offset_arcsec', CONTROLLER, 0.0, 'tracking ramp offset', 'arcsec',
+       lo=-1.3e6, hi=1.3e6),
+    _p('controller', CONTROLLER, 'hosm',
+       "'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true "
+       "acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' "
+       "(HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', "
+       "'smc' (boundary-layer sliding mode); see core/control/factory.py",
+       choices=('hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc')),
+    _p('baseline_tuning', CONTROLLER, 'robust',
+       "gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' "
+       '(grid optimum, < 10 deg)', choices=('robust', 'aggressive')),
+    _p('levant_lipschitz', CONTROLLER, 12.0, "Levant differentiator constant L >= |s'''|",
+       'rad/s^3', hi=1.0e6, **_POS),
+    _p('hosm_law', CONTROLLER, 'levant',
+       "'levant': Eq. 12 (Levant 2003 nested sign); 'quasi_continuous': Levant 2005 "
+       "(continuous away from the origin: about half the error when sampled)",
+       choices=('levant', 'quasi_continuous')),
+    _p('hosm_gain', CONTROLLER, 24.0, 'a in Eq. 12: voltage magnitude, <= voltage_limit',
+       'V', hi=1.0e4, **_POS),
+    _p('hosm_beta1', CONTROLLER, 1.0, 'inner coefficient (1 in Eq. 12)', '', hi=1.0e6,
+       **_POS),
+    _p('hosm_beta2', CONTROLLER, 2.0, 'outer coefficient (2 in Eq. 12)', '', hi=1.0e6,
+       **_POS),
+    _p('degraded_law', CONTROLLER, 'levant',
+       "law while the observer's estimate is stale: 'levant' (HOSM on Levant's "
+       "differentiator of the encoder), 'pid' (robust PID on the encoder) or 'zero' (0 V); "
+       'see docs/robustness.md', choices=('levant', 'pid', 'zero')),
+    _p('observer_timeout_periods', CONTROLLER, 5,
+       'realtime: no estimate for this many encoder samples -> degraded law (lockstep: '
+       "four re-sends of a sample by the plant)", 'samples', lo=1, hi=100000),
+    _p('observer_recovery_periods', CONTROLLER, 500,
+       'fresh estimates needed in a row before the nominal law takes over again',
+       'samples', lo=1, hi=1000000),
+    _p('position_source', CONTROLLER, 'observer',
+       "s = theta - k(t) with theta from the 'observer' (filtered) or 'measured' encoder",
+       choices=('observer', 'measured')),
+)
+
+SCHEMA = {p.name: p for p in PARAMS}
+assert len(SCHEMA) == len(PARAMS), 'parameter names must be unique'
+
+
+def params_of(section):
+    """Parameters a node declares: the shared ones plus its own section's."""
+    return [p for p in PARAMS if p.section in (COMMON, section)]
+
+
+def defaults():
+    """Dictionary of every parameter at its default."""
+    return {p.name: p.default for p in PARAMS}
+
+
+def check_cross(values):
+    """Constraints between parameters; raise ConfigError naming the key."""
+    if values['Fs'] < values['Fc']:
+        raise ConfigError(f"parameter 'Fs' must be >= Fc ({values['Fc']!r}), got "
+                          f"{values['Fs']!r}")
+    if values['hosm_gain'] > values['voltage_limit']:
+        raise ConfigError(f"parameter 'hosm_gain' must be in (0, voltage_limit="
+                          f"{values['voltage_limit']!r}], got {values['hosm_gain']!r}")
+    if values['adaptation'] == 'nlms' and values['adaptation_rate'] >= 2.0:
+        raise ConfigError("parameter 'adaptation_rate' must be in (0, 2) with "
+                          f"adaptation 'nlms', got {values['adaptation_rate']!r}")
+    if values['delay_compensation'] and values['mode'] == 'lockstep' \
+            and values['command_delay_steps'] != 1:
+        raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = 1 "
+                          "in lockstep mode (it predicts one sample ahead), got "
+                          f"command_delay_steps={values['command_delay_steps']!r}")
+    if values['delay_compensation'] and values['position_source'] == 'measured':
+        raise ConfigError("parameter 'position_source' must be 'observer' with "
+                          'delay_compensation (the measured position is a sample old)')
+    if values['delay_compensation'] and values['controller'] in ('hosm_true_accel',
+                                                                 'hosm_levant'):
+        raise ConfigError(f"parameter 'controller' {values['controller']!r} works without "
+                          'delay_compensation only (its inputs are not predicted)')
+    faults = ('command_drop_probability', 'command_extra_delay_s', 'encoder_drop_probability',
+              'encoder_extra_delay_s')
+    if values['delay_compensation'] and any(values[f] > 0 for f in faults):
+        raise ConfigError("parameter 'delay_compensation' works without injected faults only "
+                          f"({', '.join(faults)} = 0): it predicts exactly one sample")
+    if values['settle_s'] >= values['duration_s']:
+        raise ConfigError(f"parameter 'settle_s' must be < duration_s "
+                          f"({values['duration_s']!r}), got {values['settle_s']!r}")
+
+
+class Scenario:
+    """A validated, complete set of parameter values (attribute access)."""
+
+    def __init__(self, values=None, **overrides):
+        merged = defaults()
+        for src in (values or {}), overrides:
+            for key, val in src.items():
+                if key not in SCHEMA:
+                    raise ConfigError(f"unknown parameter '{key}'")
+                merged[key] = SCHEMA[key].validate(val)
+        check_cross(merged)
+        self._values = merged
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__['_values'][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def as_dict(self):
+        return dict(self._values)
+
+    def replace(self, **overrides):
+        """A new Scenario with some values changed (validated)."""
+        return Scenario(self._values, **overrides)
+
+    # derived quantities ---------------------------------------------------
+    @property
+    def ts(self):
+        """Sample period [s]."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def J_eq(self):
+        """Inertia reflected to the motor shaft, J_load/N^2 + J_motor [kg*m^2]."""
+        return self.J_load / self.gear_ratio ** 2 + self.J_motor
+
+    @property
+    def position_noise(self):
+        """Encoder position noise, 1 sigma [rad]."""
+        return arcsec_to_rad(self.position_noise_arcsec)
+
+    @property
+    def velocity_noise(self):
+        """Encoder velocity noise, 1 sigma [rad/s]."""
+        if self.velocity_noise_model == 'differencing':
+            return math.sqrt(2.0) * self.position_noise * self.rate_hz
+        return arcsec_to_rad(self.velocity_noise_arcsec_s)
+
+
+def parse_param_file(data):
+    """Flatten a ROS 2 parameter-file mapping into ``{name: value}``.
+
+    ``data`` is the loaded YAML: ``{section: {'ros__parameters': {...}}}``.
+    Sections must be ``/**`` or a node name of this package. A shared key
+    stands in ``/**`` only (so every node sees the same mount); a node's own
+    key stands in its section or in ``/**``.
+    """
+    if not isinstance(data, dict):
+        raise ConfigError('a parameter file must map node names to '
+                          "{'ros__parameters': {...}}")
+    flat = {}
+    for section, body in data.items():
+        if section not in SECTIONS:
+            raise ConfigError(f"unknown section '{section}' (allowed: "
+                              f"{', '.join(SECTIONS)})")
+        if not isinstance(body, dict) or set(body) != {'ros__parameters'}:
+            raise ConfigError(f"section '{section}' must hold exactly 'ros__parameters'")
+        params = body['ros__parameters'] or {}
+        if not isinstance(params, dict):
+            raise ConfigError(f"section '{section}': ros__parameters must be a mapping")
+        for key, val in params.items():
+            if key not in SCHEMA:
+                raise ConfigError(f"unknown parameter '{key}' in section '{section}'")
+            home = SCHEMA[key].section
+            if section != home and section != COMMON:
+                raise ConfigError(f"parameter '{key}' belongs to section '{home}', "
+                                  f"not '{section}'")
+            flat[key] = val
+    return flat
+
+
+def _yaml_float(x):
+    """A float literal that YAML 1.1 (PyYAML) and rcl both read as a double."""
+    text = repr(float(x))
+    mant, _, exp = text.partition('e')
+    if '.' not in mant:
+        mant += '.0'
+    return mant + ('e' + exp if exp else '')
+
+
+def to_param_file(values, with_comments=True):
+    """ROS 2 parameter-file YAML text for ``values`` (a dict or Scenario).
+
+    Every key is written in its home section, so the file can be passed to
+    each node with ``--ros-args --params-file`` and read back by
+    :func:`load_scenario`.
+    """
+    if isinstance(values, Scenario):
+        values = values.as_dict()
+    lines = []
+    for section in SECTIONS:
+        params = [p for p in PARAMS if p.section == section and p.name in values]
+        if not params:
+            continue
+        lines.append(f"{section if section != COMMON else repr(COMMON)}:")
+        lines.append('  ros__parameters:')
+        for p in params:
+            val = values[p.name]
+            if isinstance(val, bool):
+                text = 'true' if val else 'false'
+            elif isinstance(val, str):
+                text = repr(val)
+            elif isinstance(val, float):
+                text = _yaml_float(val)
+            else:
+                text = str(val)
+            if with_comments:
+                unit = f' [{p.unit}]' if p.unit else ''
+                lines.append(f'    # {p.description}{unit}; {p.range_text()}')
+            lines.append(f'    {p.name}: {text}')
+    return '\n'.join(lines) + '\n'

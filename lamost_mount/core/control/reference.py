@@ -1,0 +1,49 @@
+"""Position references k(t) and their derivatives (paper Sec. 5).
+
+sine:     k = A sin(w t) + B             (paper: 10" sin t + 10")
+slope:    k = r t + B                    (paper: 1" t + 1")
+tracking: k = r t + B, constant rate     (e.g. sidereal 15.041"/s)
+
+Amplitudes are given in arcsec (edge units) and returned in rad.
+:meth:`Reference.derivatives` returns (k, k', k'', k''').
+"""
+import math
+
+from ..units import arcsec_to_rad
+
+
+class SineReference:
+    """k(t) = A sin(w t) + B [rad]."""
+
+    def __init__(self, amplitude, offset, omega):
+        self.A, self.B, self.w = float(amplitude), float(offset), float(omega)
+
+    def derivatives(self, t):
+        A, w = self.A, self.w
+        s, c = math.sin(w * t), math.cos(w * t)
+        return (A * s + self.B, A * w * c, -A * w * w * s, -A * w ** 3 * c)
+
+
+class RampReference:
+    """k(t) = r t + B [rad]: the paper's slope and the constant-rate tracking."""
+
+    def __init__(self, rate, offset):
+        self.r, self.B = float(rate), float(offset)
+
+    def derivatives(self, t):
+        return (self.r * t + self.B, self.r, 0.0, 0.0)
+
+
+def make_reference(sc, kind=None):
+    """Reference of a scenario ('sine', 'slope' or 'tracking')."""
+    kind = kind or sc.reference
+    if kind == 'sine':
+        return SineReference(arcsec_to_rad(sc.sine_amplitude_arcsec),
+                             arcsec_to_rad(sc.sine_offset_arcsec), sc.sine_omega)
+    if kind == 'slope':
+        return RampReference(arcsec_to_rad(sc.slope_rate_arcsec_s),
+                             arcsec_to_rad(sc.slope_offset_arcsec))
+    if kind == 'tracking':
+        return RampReference(arcsec_to_rad(sc.tracking_rate_arcsec_s),
+                             arcsec_to_rad(sc.tracking_offset_arcsec))
+    raise ValueError(f"unknown reference {kind!r} (allowed: 'sine', 'slope', 'tracking')")

@@ -1,0 +1,165 @@
+"""The offline simulator: the three loop paths in one process, sampled time.
+
+The paper's setting: observer and controller sampled at ``rate_hz``, a
+zero-order hold on the voltage, no computation delay. Each sample k:
+
+    1. the drive gives the encoder sample y_k (and the truth, for scoring)
+    2. the estimation path corrects with y_k: the estimate for t_k
+    3. the control path answers sample k: u_k = law(k(t_k), estimate)
+    4. the drive applies u_k over [t_k, t_k+1) and steps; the estimation path
+       gets the applied voltage for its next prediction
+
+With command_delay_steps = D the command of step 3 is applied D samples later
+(D = 1 is what the realtime graph has); delay_compensation then makes step 3
+aim at the observer's one-step prediction and k(t_k+1).
+
+The ROS nodes run the same three path objects behind DDS (lamost_mount/ros): a
+lockstep graph gives this loop's results bit for bit.
+"""
+import time
+
+import numpy as np
+
+from ..config import ConfigError
+from ..control.reference import make_reference
+from ..metrics import compute_metrics
+from .control import ControlPath
+from .drive import DrivePath
+from .estimation import EstimationPath
+
+TRACE_FIELDS = ('t', 'theta', 'omega', 'accel', 'disturbance', 'friction', 'wind',
+                'torque', 'pos_meas', 'vel_meas', 'pos_hat', 'vel_hat', 'acc_hat', 'd_hat',
+                'ref', 'ref_vel', 'voltage')
+
+
+class ServoLoop:
+    """The sampled control loop of one scenario (all components, SI units).
+
+    ``controller`` / ``reference_obj`` replace the scenario's law or reference
+    with a given object (same interface)."""
+
+    def __init__(self, sc, reference=None, controller=None, reference_obj=None):
+        if sc.delay_compensation and sc.command_delay_steps != 1:
+            raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = 1 "
+                              'in the offline simulator (it predicts one sample ahead)')
+        self.sc = sc
+        self.ts = sc.ts
+        ref = reference_obj if reference_obj is not None else make_reference(sc, reference)
+        self.drive = DrivePath(sc, 'sampled')
+        self.estimation = EstimationPath(sc, 'sampled')
+        self.control = ControlPath(sc, 'sampled', controller, ref)
+        # observer outage (offline fault): no estimates in [n0, n1), fresh after
+        n0 = int(round(sc.observer_outage_start_s * sc.rate_hz))
+        self.outage = (n0, n0 + int(round(sc.observer_outage_s * sc.rate_hz)))
+
+    @property
+    def plant(self):
+        return self.drive.plant
+
+    @property
+    def observer(self):
+        return self.estimation.obs
+
+    def _out(self, k):
+        n0, n1 = self.outage
+        return n0 <= k < n1
+
+    def _voltage(self, k, u):
+        """The drive's applied voltage of sample k reaches the estimation path."""
+        if u is not None and not self._out(k):
+            self.estimation.voltage(k, u)
+
+    def _estimate(self, s):
+        """The estimation path's output for sample k, or None during an outage."""
+        if self._out(s.k):
+            if s.k == self.outage[1] - 1:          # restarted fresh after the outage
+                self.estimation = EstimationPath(self.sc, 'sampled')
+            return None
+        outs = self.estimation.encoder(s.k, s.position, s.velocity)
+        return outs[-1] if outs else None
+
+    def _command(self, s, out):
+        """The control path's command answering sample k (None: none)."""
+        c = self.control
+        cmds = c.encoder(s.k, s.position, s.velocity)
+        if c.source == 'truth':
+            cmds += c.truth(s.k, s.truth.accel)
+        if out is None:
+            cmds += c.no_estimate(s.k)
+        else:
+            e = out.estimate
+            cmds += c.estimate(out.idx, e.position, e.velocity, e.acceleration)
+        return cmds[-1].volts if cmds else None
+
+    def step(self):
+        """One sample; returns (truth, measurement, estimate, ref, applied u)."""
+        k = self.drive.k
+        self._voltage(k, self.drive.line_voltage())
+        s = self.drive.measure()
+        out = self._estimate(s)
+        u_cmd = self._command(s, out)
+        self._voltage(k, self.drive.apply(u_cmd, sent=u_cmd is not None))
+        est = out.filtered if out is not None else self.estimation.holdover()
+        ref = self.control.ref.derivatives(k * self.ts)
+        return s.truth, (s.position, s.velocity), est, ref, self.plant.u
+
+
+def simulate(sc, reference=None, duration=None, progress=None, controller=None,
+             reference_obj=None):
+    """Run a scenario; return (metrics dict, traces dict of numpy arrays).
+
+    ``controller`` / ``reference_obj`` replace the scenario's controller or
+    reference with a given object (same interface)."""
+    duration = sc.duration_s if duration is None else float(duration)
+    n = int(round(duration * sc.rate_hz))
+    loop = ServoLoop(sc, reference, controller, reference_obj)
+    tr = {f: np.empty(n) for f in TRACE_FIELDS}
+    wall0 = time.perf_counter()
+    report_every = max(1, n // 20)
+    for k in range(n):
+        truth, y, est, ref, u = loop.step()
+        row = (truth.t, truth.theta, truth.omega, truth.accel, truth.disturbance,
+               truth.friction, truth.wind, truth.torque, y[0], y[1], est.position,
+               est.velocity, est.acceleration, est.disturbance, ref[0], ref[1], u)
+        for f, v in zip(TRACE_FIELDS, row):
+            tr[f][k] = v
+        if progress is not None and (k + 1) % report_every == 0:
+            progress(k + 1, n)
+    wall = time.perf_counter() - wall0
+    m = compute_metrics(tr['t'], tr['theta'] - tr['ref'], tr['disturbance'], tr['d_hat'],
+                        tr['accel'], tr['acc_hat'], tr['voltage'], sc.settle_s)
+    m.update({
+        'reference': reference or sc.reference,
+        'controller': sc.controller,
+        'rate_hz': sc.rate_hz,
+        'duration_s': duration,
+        'seed': sc.seed,
+        'wall_time_s': wall,
+        'realtime_factor': duration / wall if wall > 0 else float('inf'),
+        'voltage_clamped': loop.plant.clamped,
+        'theta_hat_max_abs': float(np.max(np.abs(loop.observer.theta))),
+        'copper_energy_J': loop.plant.E_R,
+    })
+    return m, tr
+
+
+def run_loop(sc, controller, reference=None, duration=None, state_source='observer',
+             settle=None, reference_obj=None):
+    """simulate with a given controller object; its metrics plus traces.
+
+    ``state_source='levant'`` feeds the controller from Levant's differentiator on
+    s = y_pos - k(t_k) instead of the observer. Adds 'finite', and the traces
+    'error' [rad], 't' and 'voltage'."""
+    if state_source not in ('observer', 'levant'):
+        raise ValueError(f'unknown state_source {state_source!r}')
+    over = {'controller': 'hosm_levant'} if state_source == 'levant' else {}
+    if duration is not None:
+        over['duration_s'] = float(duration)
+    if settle is not None:
+        over['settle_s'] = float(settle)
+    m, tr = simulate(sc.replace(**over), reference=reference, controller=controller,
+                     reference_obj=reference_obj)
+    err = tr['theta'] - tr['ref']
+    m.update(error=err, t=tr['t'], voltage=tr['voltage'],
+             finite=bool(np.isfinite(err).all() and np.isfinite(tr['voltage']).all()))
+    return m

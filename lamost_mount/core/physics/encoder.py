@@ -1,0 +1,35 @@
+"""Noisy encoder: measured position and velocity of the load axis.
+
+position_m = Q(theta + n_p),  velocity_m = omega + n_v,  n_p ~ N(0, sigma_p^2),
+n_v ~ N(0, sigma_v^2), Q an optional quantiser of step ``resolution`` [rad].
+"""
+import numpy as np
+
+from ..streams import make_rng
+from ..units import arcsec_to_rad
+
+
+class Encoder:
+    """White-noise (optionally quantised) position and velocity sensor."""
+
+    def __init__(self, position_noise, velocity_noise, rng, resolution=0.0):
+        if position_noise < 0 or velocity_noise < 0 or resolution < 0:
+            raise ValueError('encoder noise and resolution must be >= 0')
+        self.sigma_p = float(position_noise)
+        self.sigma_v = float(velocity_noise)
+        self.resolution = float(resolution)
+        self._rng = rng
+
+    @classmethod
+    def from_scenario(cls, sc):
+        """The encoder of a scenario, on its own 'encoder' random stream."""
+        return cls(sc.position_noise, sc.velocity_noise, make_rng(sc.seed, 'encoder'),
+                   arcsec_to_rad(sc.encoder_resolution_arcsec))
+
+    def measure(self, theta, omega):
+        """Return (position [rad], velocity [rad/s]) for true theta, omega."""
+        n_p, n_v = self._rng.standard_normal(2)
+        pos = theta + self.sigma_p * float(n_p)
+        if self.resolution > 0:
+            pos = self.resolution * float(np.round(pos / self.resolution))
+        return pos, omega + self.sigma_v * float(n_v)

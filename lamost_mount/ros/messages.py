@@ -1,0 +1,114 @@
+"""Topics, their message types, stamps and the message helpers the nodes share.
+
+Every data topic is stamped with the time of the encoder sample it derives from
+(t_k = k / rate_hz, the plant's /clock); with delay compensation the observer's
+outputs and the command are stamped t_k+1 (the time they are for). A
+JointTrajectory here holds one point for joint 'azimuth': positions [rad],
+velocities [rad/s], accelerations [rad/s^2], effort = disturbance torque at the
+motor shaft [N*m]; on /mount/observer/state, time_from_start is the age of the
+estimate (time since the observer started or restarted it). docs/topics.md
+lists them all.
+"""
+from ..core.loop.inputs import finite
+
+JOINT = 'azimuth'
+
+TOPICS = {
+    'encoder': '/mount/encoder',
+    'applied_voltage': '/mount/applied_voltage',
+    'drive_voltage': '/mount/drive_voltage',
+    'observer_state': '/mount/observer/state',
+    'observer_acceleration': '/mount/observer/acceleration',
+    'observer_disturbance': '/mount/observer/disturbance',
+    'reference': '/mount/reference',
+    'truth': '/mount/truth',
+    'clock': '/clock',
+    'diagnostics': '/diagnostics',
+}
+
+#: documented message type of every topic (docs/topics.md; checked by the tests)
+TOPIC_TYPES = {
+    'encoder': 'sensor_msgs/msg/JointState',
+    'applied_voltage': 'geometry_msgs/msg/Vector3Stamped',
+    'drive_voltage': 'geometry_msgs/msg/Vector3Stamped',
+    'observer_state': 'trajectory_msgs/msg/JointTrajectory',
+    'observer_acceleration': 'geometry_msgs/msg/AccelStamped',
+    'observer_disturbance': 'geometry_msgs/msg/WrenchStamped',
+    'reference': 'trajectory_msgs/msg/JointTrajectory',
+    'truth': 'trajectory_msgs/msg/JointTrajectory',
+    'clock': 'rosgraph_msgs/msg/Clock',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+
+
+def message_class(type_name):
+    """Message class of 'pkg/msg/Type'."""
+    import importlib
+    pkg, kind, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+class SampleClock:
+    """Sample index <-> stamp for a fixed rate (integer nanoseconds, exact)."""
+
+    def __init__(self, rate_hz):
+        self.rate = float(rate_hz)
+        self.ts = 1.0 / self.rate
+
+    def stamp_ns(self, k):
+        return int(round(k * 1e9 / self.rate))
+
+    def index(self, stamp):
+        """Sample index of a builtin_interfaces/Time stamp."""
+        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        return int(round(ns * self.rate / 1e9))
+
+    def to_msg(self, k, stamp):
+        stamp.sec, stamp.nanosec = divmod(self.stamp_ns(k), 1_000_000_000)
+        return stamp
+
+    def duration_to_msg(self, k, duration):
+        """k sample periods into a builtin_interfaces/Duration (exact ns)."""
+        duration.sec, duration.nanosec = divmod(self.stamp_ns(k), 1_000_000_000)
+        return duration
+
+    def samples(self, duration):
+        """Sample periods in a builtin_interfaces/Duration (nearest integer)."""
+        return self.index(duration)
+
+
+def trajectory_msg():
+    """A JointTrajectory with one point for the azimuth joint (reused per sample)."""
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    m = JointTrajectory(joint_names=[JOINT], points=[JointTrajectoryPoint()])
+    m.header.frame_id = JOINT
+    return m
+
+
+def set_point(msg, pos, vel, acc, effort=None):
+    pt = msg.points[0]
+    pt.positions, pt.velocities, pt.accelerations = [pos], [vel], [acc]
+    if effort is not None:
+        pt.effort = [effort]
+
+
+def trajectory_sample(msg):
+    """(position, velocity, acceleration, effort) of the azimuth point, or None."""
+    try:
+        i = list(msg.joint_names).index(JOINT)
+        pt = msg.points[0]
+        vals = (float(pt.positions[i]), float(pt.velocities[i]), float(pt.accelerations[i]),
+                float(pt.effort[i]) if len(pt.effort) > i else 0.0)
+    except (ValueError, IndexError):
+        return None
+    return vals if finite(*vals) else None
+
+
+def joint_sample(msg):
+    """(position, velocity) of the azimuth joint in a JointState, or None if invalid."""
+    try:
+        i = list(msg.name).index(JOINT)
+        pos, vel = float(msg.position[i]), float(msg.velocity[i])
+    except (ValueError, IndexError):
+        return None
+    return (pos, vel) if finite(pos, vel) else None

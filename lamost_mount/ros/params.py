@@ -1,0 +1,70 @@
+"""The nodes' ROS 2 parameters, declared from the schema (core/config.py).
+
+Each parameter gets a ParameterDescriptor with its description, unit and range;
+every change is validated with the schema (range and the rules between
+parameters) and refused with the parameter's name and range.
+"""
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+
+from ..core.config import ConfigError, Scenario, params_of
+
+
+def descriptor(p, read_only=False):
+    """ParameterDescriptor for a schema Param (description, unit, range)."""
+    unit = f' [{p.unit}]' if p.unit else ''
+    d = ParameterDescriptor(name=p.name, description=f'{p.description}{unit}',
+                            additional_constraints=f'{p.range_text()}',
+                            read_only=read_only)
+    if p.kind is float and p.lo is not None and p.hi is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.lo),
+                                                     to_value=float(p.hi), step=0.0)]
+    elif p.kind is int and p.lo is not None and p.hi is not None:
+        d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi), step=1)]
+    return d
+
+
+class ParamBinding:
+    """Declares a node's schema parameters and keeps a validated Scenario.
+
+    ``runtime`` names the parameters that may change while running; the others
+    are read-only after start-up."""
+
+    def __init__(self, node, section, runtime=(), on_change=None):
+        self.node = node
+        self.runtime = set(runtime)
+        self.on_change = on_change
+        values = {p.name: self._declare(p) for p in params_of(section)}
+        self.scenario = Scenario(values)     # raises ConfigError at start-up
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def _declare(self, p):
+        from rclpy.exceptions import (InvalidParameterTypeException,
+                                      InvalidParameterValueException)
+        try:
+            self.node.declare_parameter(p.name, p.default,
+                                        descriptor(p, read_only=p.name not in self.runtime))
+        except InvalidParameterValueException as exc:
+            raise ConfigError(f"parameter '{p.name}' must be {p.range_text()} "
+                              f'({exc})') from None
+        except InvalidParameterTypeException as exc:
+            hint = ' (write floats with a decimal point)' if p.kind is float else ''
+            raise ConfigError(f"parameter '{p.name}' must be {p.range_text()}{hint} "
+                              f'({exc})') from None
+        return self.node.get_parameter(p.name).value
+
+    def _on_set(self, params):
+        changes = {p.name: p.value for p in params if p.name in self.scenario.as_dict()}
+        for name in changes:
+            if name not in self.runtime:
+                return SetParametersResult(successful=False,
+                                           reason=f"parameter '{name}' is read-only while "
+                                                  'running; restart the node to change it')
+        try:
+            new = self.scenario.replace(**changes)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.scenario = new
+        if self.on_change is not None and changes:
+            self.on_change(new, changes)
+        return SetParametersResult(successful=True)

@@ -1,0 +1,56 @@
+"""A plant resumed from its checkpoint: the controller's commands since then.
+
+The controller publishes its commands transient-local (the last 1000); a
+resumed plant subscribes to that history and waits until it has it before it
+replays (DrivePath.replay) and goes on.
+"""
+import time
+
+from geometry_msgs.msg import Vector3Stamped
+
+from .messages import TOPICS
+from .qos import RECORD_QOS
+
+#: a reliable writer's history reaches a late reader after its next heartbeat
+#: (Fast DDS: 3 s) - sometimes at once, sometimes seconds later
+HISTORY_WAIT_S = 6.0
+
+
+class Resume:
+    """Collects the commands' history for a resumed plant node."""
+
+    def __init__(self, node, sclock, lead):
+        self.node, self.sclock, self.lead = node, sclock, lead
+        self.history = {}                    # sample answered -> volts
+        self.mark = (0, time.monotonic())
+        self.matched_at = None
+        self.sub = node.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],
+                                            self._on_history, RECORD_QOS)
+
+    def _on_history(self, msg):
+        u = msg.vector.x
+        if self.node.drive.check(u) is None:
+            self.history[self.sclock.index(msg.header.stamp) - self.lead] = u
+
+    def complete(self):
+        """The history arrived: it reaches the checkpoint's sample and no new sample
+        came for 0.3 s; or nothing came for HISTORY_WAIT_S after matching."""
+        now = time.monotonic()
+        if self.sub.get_publisher_count() < 1:
+            self.matched_at = None
+            return False
+        if self.matched_at is None:
+            self.matched_at = now
+        n, t = self.mark
+        if len(self.history) != n:
+            self.mark = (len(self.history), now)
+            return False
+        if now - self.matched_at >= HISTORY_WAIT_S:
+            return True
+        reaches = any(j >= self.node.drive.k - 1 for j in self.history)
+        return reaches and now - t >= 0.3
+
+    def take(self):
+        """The history, and the subscription gone."""
+        self.node.destroy_subscription(self.sub)
+        return self.history

@@ -1,0 +1,31 @@
+"""QoS profiles of the graph's topics.
+
+Data publishers keep the last 1000 samples (1 s at 1 kHz), reliable and
+transient-local, so a late-joining reader (the recorder, a tool) still gets the
+first samples. The nodes' own subscriptions are volatile (no replay of old
+samples to a restarted node): keep-last 1000 in lockstep (nothing may be
+dropped: a lagging observer must not lose a voltage it waits for), 10 in
+realtime (a node that falls behind works on fresh samples, not a backlog).
+"""
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+PUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+#: the recorder and tools: they get the publishers' history
+RECORD_QOS = PUB_QOS
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.BEST_EFFORT)
+DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE)
+
+
+def sub_qos(sc):
+    """Subscription QoS of the nodes for the scenario's timing mode."""
+    return DATA_QOS if sc.mode == 'realtime' else LOCKSTEP_QOS

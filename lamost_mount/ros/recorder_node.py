@@ -1,0 +1,167 @@
+"""Recorder node: subscribes to the evaluation topics and scores a graph run.
+
+Used in-process by the launcher. Messages are taken serialised (``raw=True``)
+so the callbacks stay cheap while the loop runs; they are deserialised once at
+the end and joined by sample index, then scored by lamost_mount.metrics exactly
+as the offline simulator scores its traces.
+"""
+from collections import namedtuple
+import struct
+import threading
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from trajectory_msgs.msg import JointTrajectory
+
+from ..core.metrics import compute_metrics
+from .diagnostics import StatusValues
+from .messages import TOPIC_TYPES, TOPICS, SampleClock, message_class
+from .qos import CLOCK_QOS, DIAG_QOS, RECORD_QOS
+
+_Stamp = namedtuple('_Stamp', 'sec nanosec')
+
+RECORDED = {
+    'truth': JointTrajectory,
+    'reference': JointTrajectory,
+    'observer_state': JointTrajectory,
+    'applied_voltage': Vector3Stamped,
+}
+
+
+def _value(key, msg):
+    """(position, acceleration, effort, velocity) of a trajectory point, or the voltage."""
+    if key == 'applied_voltage':
+        return (msg.vector.x,)
+    pt = msg.points[0]
+    return (pt.positions[0], pt.accelerations[0], pt.effort[0] if len(pt.effort) else 0.0,
+            pt.velocities[0])
+
+
+class RecorderNode(Node):
+    """Collects the evaluation topics of one run."""
+
+    def __init__(self, rate_hz, record=False, **kwargs):
+        super().__init__('lamost_mount_recorder', **kwargs)
+        self.sclock = SampleClock(rate_hz)
+        self.raw = {key: [] for key in RECORDED}
+        self.lock = threading.Lock()
+        self.diagnostics = {}
+        self.diagnostics_at = {}         # node status name -> monotonic receipt time
+        #: with record=True: (topic, type, cdr bytes, receipt time ns) of every topic
+        self.bag = [] if record else None
+        for key, mtype in RECORDED.items():
+            self.create_subscription(mtype, TOPICS[key], self._make_cb(key), RECORD_QOS,
+                                     raw=True)
+        if record:
+            for key, type_name in TOPIC_TYPES.items():
+                if key in RECORDED:
+                    continue
+                qos = {'clock': CLOCK_QOS, 'diagnostics': DIAG_QOS}.get(key, RECORD_QOS)
+                self.create_subscription(message_class(type_name), TOPICS[key],
+                                         self._make_cb(key), qos, raw=True)
+        self.create_subscription(DiagnosticArray, TOPICS['diagnostics'], self._on_diag,
+                                 DIAG_QOS)
+        self._truth_seen = set()
+
+    def _make_cb(self, key):
+        store = self.raw.get(key)
+        bag, topic, type_name = self.bag, TOPICS[key], TOPIC_TYPES[key]
+
+        def cb(data):
+            if store is not None:
+                store.append(data)
+            if bag is not None:
+                bag.append((topic, type_name, data, time.time_ns()))
+            if key == 'truth':
+                # distinct samples (the plant re-sends some): the stamp from the CDR
+                # header (4-byte encapsulation, then sec, nanosec)
+                try:
+                    little = data[1] & 1
+                    sec, nsec = struct.unpack_from('<iI' if little else '>iI', data, 4)
+                    self._truth_seen.add(self.sclock.index(_Stamp(sec, nsec)))
+                except (struct.error, IndexError):
+                    pass
+        return cb
+
+    def _on_diag(self, msg):
+        now = time.monotonic()
+        for st in msg.status:
+            with self.lock:
+                self.diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
+                self.diagnostics_at[st.name] = now
+
+    def status_since(self, node, t):
+        """True if a status of ``node`` arrived after monotonic time t."""
+        with self.lock:
+            return self.diagnostics_at.get(f'lamost_mount/{node}', -1.0) > t
+
+    def truth_samples(self):
+        """Distinct truth samples received so far."""
+        return len(self._truth_seen)
+
+    def plant_status(self):
+        return self.status('plant')
+
+    def status(self, node):
+        """The node's last /diagnostics values (StatusValues)."""
+        with self.lock:
+            return StatusValues(self.diagnostics.get(f'lamost_mount/{node}', {}))
+
+    def series(self, keys=tuple(RECORDED)):
+        """{key: {sample index: value}} of what was recorded so far (every recorded
+        topic, or those of ``keys``)."""
+        out = {}
+        for key in keys:
+            mtype = RECORDED[key]
+            table = {}
+            for data in list(self.raw[key]):
+                msg = deserialize_message(data, mtype)
+                table[self.sclock.index(msg.header.stamp)] = _value(key, msg)
+            out[key] = table
+        return out
+
+    def score(self, settle_s, n_expected=None, reference_obj=None):
+        """Metrics over the samples present on every recorded topic.
+
+        With ``reference_obj`` (the scenario's reference), samples the
+        controller did not answer (it was dead) are scored against it too."""
+        s = self.series()
+        if reference_obj is not None:
+            for i in s['truth']:
+                if i not in s['reference']:
+                    r = reference_obj.derivatives(i * self.sclock.ts)
+                    s['reference'][i] = (r[0], r[2], 0.0, r[1])
+        common = set(s['truth'])
+        for key, table in s.items():
+            if key != 'observer_state':
+                common &= set(table)
+        idx = np.array(sorted(common), dtype=int)
+        if idx.size == 0:
+            raise RuntimeError('no complete sample recorded')
+        # the observer may lag behind a controller that does not use it (hosm_levant):
+        # then its metrics are NaN over the samples it did not publish
+        nan4 = (float('nan'),) * 4
+        col = {k: np.array([s[k].get(i, nan4) if k == 'observer_state' else s[k][i]
+                            for i in idx]) for k in s}
+        t = idx * self.sclock.ts
+        truth, ref, est = col['truth'], col['reference'], col['observer_state']
+        m = compute_metrics(t, truth[:, 0] - ref[:, 0], truth[:, 2], est[:, 2], truth[:, 1],
+                            est[:, 1], col['applied_voltage'][:, 0], settle_s)
+        m['samples_recorded'] = int(idx.size)
+        m['observer_samples'] = int(sum(1 for i in idx if i in s['observer_state']))
+        col['t'] = t
+        if n_expected is not None:
+            m['samples_missing'] = int(max(0, n_expected - len(s['truth'])))
+        return m, idx, col
+
+
+def plot_traces(col):
+    """The recorded columns as the trace dict lamost_mount.plot draws."""
+    truth, ref, est = col['truth'], col['reference'], col['observer_state']
+    return {'t': col['t'], 'theta': truth[:, 0], 'omega': truth[:, 3], 'accel': truth[:, 1],
+            'disturbance': truth[:, 2], 'd_hat': est[:, 2], 'acc_hat': est[:, 1],
+            'ref': ref[:, 0], 'ref_vel': ref[:, 3], 'voltage': col['applied_voltage'][:, 0]}

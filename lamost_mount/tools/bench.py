@@ -1,0 +1,294 @@
+"""lamost-mount-bench: the comparison table against the paper and the baselines.
+
+    lamost-mount-bench --quick        # a few minutes on 2 cores
+    lamost-mount-bench                # the full grid (long)
+
+1. Accuracy: every controller/estimator row, both references, rates 200 Hz /
+   1 kHz / 5 kHz and encoder noise 0 / 0.001" / 0.01" (quick: the rates at
+   0.001" and the noises at 1 kHz; full: every combination), several seeds:
+   position-error RMS and max [arcsec], torque ripple [N*m RMS about a 20 ms
+   mean], copper loss [W], disturbance-estimate nrmse - mean and spread.
+   Robustness at 1 kHz, 0.001": one sample of command delay (with and without
+   compensation), plant/model mismatch (J +20 %, Kt -10 %, R +30 %), a 10 Hz
+   structural mode; faults (link.py / supervisor.py): 10 % command loss, 2 ms
+   command delay, both, 10 % encoder loss + 2 ms, a 1 s observer outage with
+   each degraded law.
+2. Graph check: the 1 kHz default scenario through the ROS graph, lockstep and
+   realtime, against the offline number.
+3. Loop timing: lockstep simulated-seconds per wall-second, realtime late and
+   missed commands at 500 Hz / 1 kHz / 2 kHz, end-to-end loop latency (encoder
+   publish -> command at the plant) and per-hop topic latency (DDS source ->
+   received, per input) as median / p99 / max, CPU per node; the same at 1 kHz
+   with the three nodes in one process (--container).
+4. Faults in the graph: a node killed and restarted by the launcher (lockstep,
+   each node; realtime 250 Hz, the controller) with the interruption and the
+   tracking recovery time, and realtime 250 Hz with 10 % command loss + 2 ms.
+Writes bench/results.json and bench/results.md (--out) and shows progress.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from ..core.config import Scenario
+from ..core.loop.servo import simulate
+from .bench_tables import REFERENCE_ROW, markdown
+from .cli import machine
+from .graph import STOP, run_graph, stop_on_signals
+
+#: (row label, scenario overrides)
+ROWS = (
+    (REFERENCE_ROW, {}),
+    ('HOSM quasi-continuous + adaptive observer', {'hosm_law': 'quasi_continuous'}),
+    ('HOSM Eq. 12 + paper observer as printed', {'regressor': 'paper',
+                                                 'adaptation': 'gradient',
+                                                 'adaptation_rate': 1e14}),
+    ('HOSM Eq. 12 + true acceleration (bound)', {'controller': 'hosm_true_accel'}),
+    ('HOSM Eq. 12 + Levant differentiator', {'controller': 'hosm_levant'}),
+    ('PI-P cascade (robust)', {'controller': 'pip'}),
+    ('PID (robust)', {'controller': 'pid'}),
+    ('boundary-layer SMC (robust)', {'controller': 'smc'}),
+    ('PID (aggressive, PM < 10 deg)', {'controller': 'pid', 'baseline_tuning': 'aggressive'}),
+)
+PARTS = ('accuracy', 'graph', 'timing', 'faults')
+ROBUSTNESS = (
+    ('1 sample command delay', {'command_delay_steps': 1}),
+    ('1 sample delay + compensation', {'command_delay_steps': 1,
+                                       'delay_compensation': True}),
+    ('mismatch J +20 %, Kt -10 %, R +30 %', {'mismatch_J': 1.2, 'mismatch_Kt': 0.9,
+                                             'mismatch_R': 1.3}),
+    ('10 Hz structural mode (30 % of J_load, zeta 0.02)', {'structural_mode_hz': 10.0}),
+    ('10 % command loss', {'command_drop_probability': 0.1}),
+    ('2 ms command delay', {'command_extra_delay_s': 0.002}),
+    ('10 % command loss + 2 ms delay', {'command_drop_probability': 0.1,
+                                        'command_extra_delay_s': 0.002}),
+    ('10 % encoder loss + 2 ms delay', {'encoder_drop_probability': 0.1,
+                                        'encoder_extra_delay_s': 0.002}),
+    ('observer out 1 s from t = 2.5 s, degraded law levant',
+     {'observer_outage_start_s': 2.5, 'observer_outage_s': 1.0}),
+    ('observer out 1 s from t = 2.5 s, degraded law pid',
+     {'observer_outage_start_s': 2.5, 'observer_outage_s': 1.0, 'degraded_law': 'pid'}),
+    ('observer out 1 s from t = 2.5 s, degraded law zero (0 V)',
+     {'observer_outage_start_s': 2.5, 'observer_outage_s': 1.0, 'degraded_law': 'zero'}),
+)
+
+
+def torque_ripple(tr, settle, window_s=0.02):
+    """RMS of the motor torque about its 20 ms moving mean [N*m]."""
+    t, T = tr['t'], tr['torque']
+    ts = t[1] - t[0]
+    n = max(1, int(round(window_s / ts)))
+    kernel = np.ones(n) / n
+    mean = np.convolve(T, kernel, mode='same')
+    w = t >= settle
+    return float(np.sqrt(np.mean((T[w] - mean[w]) ** 2)))
+
+
+def copper_loss(tr, sc, settle):
+    """Mean R i^2 over the scored window [W] (plant's true R)."""
+    i = tr['torque'] / (sc.Kt * sc.mismatch_Kt)
+    w = tr['t'] >= settle
+    return float(np.mean(sc.R * sc.mismatch_R * i[w] ** 2))
+
+
+def run_cell(sc, reference):
+    m, tr = simulate(sc, reference=reference)
+    return {'rms': m['position_error_rms_arcsec'], 'max': m['position_error_max_arcsec'],
+            'ripple': torque_ripple(tr, sc.settle_s), 'copper': copper_loss(tr, sc, sc.settle_s),
+            'dnrmse': m['disturbance_estimate_nrmse'], 'clamped': m['voltage_clamped']}
+
+
+def aggregate(cells):
+    out = {}
+    for key in cells[0]:
+        vals = np.array([c[key] for c in cells], dtype=float)
+        out[key] = {'mean': float(np.mean(vals)), 'min': float(np.min(vals)),
+                    'max': float(np.max(vals))}
+    return out
+
+
+def grid(quick):
+    rates, noises = (200.0, 1000.0, 5000.0), (0.0, 0.001, 0.01)
+    if quick:
+        return [(r, 0.001) for r in rates] + [(1000.0, n) for n in noises if n != 0.001]
+    return [(r, n) for r in rates for n in noises]
+
+
+def _timing_row(label, m):
+    n = max(1, int(round(m['sim_time_s'] * m['rate_hz'])))
+    return {'run': label, 'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
+            'late_pct': 100.0 * m['late_commands'] / n,
+            'missed_pct': 100.0 * m['missed_commands'] / n,
+            'lat': (m['loop_latency_median_us'], m['loop_latency_p99_us'],
+                    m['loop_latency_max_us']),
+            'hops': m['hop_latency_us'], 'cpu': m['cpu_percent'],
+            'rms': m.get('position_error_rms_arcsec', float('nan'))}
+
+
+def timing(duration, settle):
+    """Part 3: lockstep and realtime runs of the graph at 500 / 1000 / 2000 Hz."""
+    rows = []
+    for rate, container in ((500.0, False), (1000.0, False), (2000.0, False),
+                            (1000.0, True)):
+        sc = Scenario(rate_hz=rate, duration_s=duration, settle_s=settle)
+        tag = f'{rate:.0f} Hz' + (' container' if container else '')
+        for label, over in (('lockstep', {}), ('realtime', {'mode': 'realtime'})):
+            print(f'  timing: {label} {tag}', file=sys.stderr, flush=True)
+            m = run_graph(sc.replace(**over), progress=False, container=container)
+            if m.get('interrupted'):
+                return rows
+            rows.append(_timing_row(f'{label} {tag}', m))
+    return rows
+
+
+def fault_cases(duration=8.0, settle=2.0):
+    """(label, scenario, faults) of part 4."""
+    lock = Scenario(duration_s=duration, settle_s=settle)
+    rt = Scenario(mode='realtime', rate_hz=250.0, delay_compensation=True,
+                  duration_s=duration + 4.0, settle_s=settle, command_timeout_periods=5)
+    cases = [(f'lockstep 1 kHz, {n} killed at 4 s', lock, [(n, 4.0)])
+             for n in ('plant', 'observer', 'controller')]
+    plain = rt.replace(delay_compensation=False)       # compensation predicts 1 sample only
+    cases += [('realtime 250 Hz + comp., nominal', rt, []),
+              ('realtime 250 Hz + comp., controller killed at 5 s', rt, [('controller', 5.0)]),
+              ('realtime 250 Hz, nominal', plain, []),
+              ('realtime 250 Hz, 10 % command loss + 2 ms', plain.replace(
+                  command_drop_probability=0.1, command_extra_delay_s=0.002), [])]
+    return cases
+
+
+def graph_faults(duration=8.0, settle=2.0):
+    """Part 4: node restarts and lossy transport through the real graph."""
+    rows = []
+    for label, sc, faults in fault_cases(duration, settle):
+        print(f'  faults: {label}', file=sys.stderr, flush=True)
+        m = run_graph(sc, progress=False, faults=faults)
+        if m.get('interrupted'):
+            break
+        ev = (m.get('interruptions') or [{}])[0]
+        rows.append({'run': label, 'rms': m.get('position_error_rms_arcsec', float('nan')),
+                     'max': m.get('position_error_max_arcsec', float('nan')),
+                     'failure': m.get('failure'),
+                     'back_s': ev.get('back_sim_s'), 'missing': ev.get('missing_samples'),
+                     'max_during': ev.get('error_max_during_arcsec'),
+                     'recovery_s': ev.get('recovery_s'),
+                     'rms_before': ev.get('error_rms_before_arcsec'),
+                     'degraded_commands': m.get('degraded_commands', 0),
+                     'safe_state_entries': m.get('safe_state_entries', 0),
+                     'lost_commands': m.get('injected_command_losses', 0)})
+    return rows
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog='lamost-mount-bench', description=__doc__.split('\n')[0])
+    ap.add_argument('--quick', action='store_true', help='the few-minutes setting')
+    ap.add_argument('--seeds', type=int, help='seeds per cell (quick 2, full 3)')
+    ap.add_argument('--out', default='bench',
+                    help='folder of results.json, the raw numbers (default: bench)')
+    ap.add_argument('--doc', default=os.path.join('docs', 'results.md'),
+                    help='the results page written (default: docs/results.md)')
+    ap.add_argument('--no-graph', action='store_true',
+                    help='skip the ROS graph check and the loop timing')
+    ap.add_argument('--only', action='append', choices=PARTS, metavar='PART',
+                    help=f'run only these parts ({", ".join(PARTS)}); repeatable')
+    return ap
+
+
+def offline_jobs(quick):
+    """(label, overrides, reference, rate, noise, part) of every offline cell."""
+    jobs = [(label, over, ref, rate, noise, 'accuracy') for label, over in ROWS
+            for ref in ('sine', 'slope') for rate, noise in grid(quick)]
+    jobs += [(case, over, ref, 1000.0, 0.001, 'robustness') for case, over in ROBUSTNESS
+             for ref in ('sine', 'slope')]
+    return jobs
+
+
+def offline(results, quick):
+    """Part 1: every offline cell over the seeds; False if stopped."""
+    meta = results['meta']
+    jobs = offline_jobs(quick)
+    total, done, t0 = len(jobs) * len(meta['seeds']), 0, time.monotonic()
+    for label, over, ref, rate, noise, part in jobs:
+        runs = []
+        for seed in meta['seeds']:
+            if STOP.is_set():
+                return False
+            sc = Scenario(duration_s=meta['duration_s'], settle_s=meta['settle_s'],
+                          rate_hz=rate, position_noise_arcsec=noise, seed=seed, **over)
+            runs.append(run_cell(sc, ref))
+            done += 1
+            el = time.monotonic() - t0
+            print(f'\r  {done}/{total} runs, {el:.0f} s elapsed, ~{el / done * (total - done):.0f}'
+                  ' s left', end='', file=sys.stderr, flush=True)
+        key = 'row' if part == 'accuracy' else 'case'
+        results[part].append({key: label, 'reference': ref, 'rate_hz': rate,
+                              'noise_arcsec': noise, 'agg': aggregate(runs), 'runs': runs})
+    print(file=sys.stderr)
+    return True
+
+
+def graph_check(duration, settle):
+    """Part 2: the default scenario through the graph against the offline number."""
+    sc = Scenario(duration_s=duration, settle_s=settle)
+    off, _ = simulate(sc)
+    rows = [{'run': 'offline', 'rms': off['position_error_rms_arcsec'],
+             'max': off['position_error_max_arcsec'], 'speed': off['realtime_factor'],
+             'late': 0, 'missed': 0}]
+    for label, over in (('lockstep graph', {}), ('realtime graph', {'mode': 'realtime'}),
+                        ('realtime graph + compensation', {'mode': 'realtime',
+                                                           'delay_compensation': True})):
+        print(f'  graph: {label}', file=sys.stderr, flush=True)
+        m = run_graph(sc.replace(**over), progress=False)
+        if m.get('interrupted'):
+            break
+        rows.append({'run': label, 'rms': m.get('position_error_rms_arcsec', float('nan')),
+                     'max': m.get('position_error_max_arcsec', float('nan')),
+                     'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
+                     'late': m['late_commands'], 'missed': m['missed_commands']})
+    return rows
+
+
+def write(results, out, doc):
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, 'results.json'), 'w', encoding='utf-8') as fh:
+        json.dump(results, fh, indent=1, sort_keys=True)
+        fh.write('\n')
+    md = markdown(results)
+    os.makedirs(os.path.dirname(doc) or '.', exist_ok=True)
+    with open(doc, 'w', encoding='utf-8') as fh:
+        fh.write(md)
+    return md
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    stop_on_signals()           # SIGINT / SIGTERM: the graph run in progress stops its nodes
+    parts = set(args.only or PARTS) - ({'graph', 'timing', 'faults'} if args.no_graph else set())
+    duration, settle = (6.0, 2.0) if args.quick else (20.0, 5.0)
+    t0 = time.monotonic()
+    results = {'meta': {'date': time.strftime('%Y-%m-%d'),
+                        'setting': 'quick' if args.quick else 'full', 'machine': machine(),
+                        'duration_s': duration, 'settle_s': settle,
+                        'seeds': list(range(1, 1 + (args.seeds or (2 if args.quick else 3))))},
+               'accuracy': [], 'robustness': []}
+    if 'accuracy' in parts and not offline(results, args.quick):
+        return 130
+    steps = (('graph', lambda: graph_check(duration, settle)),
+             ('timing', lambda: timing(duration if args.quick else 10.0, settle)),
+             ('faults', graph_faults))
+    for part, run in steps:
+        if part in parts and not STOP.is_set():
+            results[part] = run()
+    if STOP.is_set():
+        return 130
+    print(write(results, args.out, args.doc))
+    print(f'wrote {args.out}/results.json and {args.doc} ({time.monotonic() - t0:.0f} s)',
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

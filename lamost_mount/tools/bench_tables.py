@@ -1,0 +1,108 @@
+"""The results page of lamost-mount-bench (docs/results.md), from its results dict."""
+
+REFERENCE_ROW = 'HOSM Eq. 12 + adaptive observer (default)'
+
+
+def fmt(a, key, digits=4):
+    v = a[key]
+    if v['max'] - v['min'] <= 1e-12 * max(1.0, abs(v['mean'])):
+        return f'{v["mean"]:.{digits}f}'
+    return f'{v["mean"]:.{digits}f} ({v["min"]:.{digits}f}–{v["max"]:.{digits}f})'
+
+
+def markdown(results):
+    """The whole page: header, accuracy per reference, robustness, timing, graph, faults."""
+    lines = _header(results['meta'])
+    for ref in ('sine', 'slope'):
+        lines += _accuracy(results['accuracy'], ref)
+    lines += _robustness(results['robustness'])
+    for key, section in (('timing', _timing), ('graph', _graph), ('faults', _faults)):
+        if results.get(key):
+            lines += section(results[key])
+    return '\n'.join(lines) + '\n'
+
+
+def _header(meta):
+    return ['# Results (`lamost-mount-bench`)', '',
+            f'Measured {meta["date"]} on {meta["machine"]}, {meta["setting"]} setting: '
+            f'{meta["duration_s"]:g} s runs scored after {meta["settle_s"]:g} s, seeds '
+            f'{meta["seeds"]}; mean (min–max over seeds). Ratio = row RMS / default-row RMS '
+            'in the same cell.', '']
+
+
+def _accuracy(rows, ref):
+    lines = [f'**{ref}** reference', '',
+             '| controller / estimator | rate | noise | RMS ″ | max ″ | ratio | ripple N·m '
+             '| copper W | dist. nrmse |', '|---|---|---|---|---|---|---|---|---|']
+    for row in (r for r in rows if r['reference'] == ref):
+        base = next(r for r in rows if r['reference'] == ref and
+                    r['rate_hz'] == row['rate_hz'] and r['noise_arcsec'] == row['noise_arcsec']
+                    and r['row'] == REFERENCE_ROW)
+        ratio = row['agg']['rms']['mean'] / base['agg']['rms']['mean']
+        a = row['agg']
+        lines.append(f"| {row['row']} | {row['rate_hz']:.0f} | {row['noise_arcsec']:g} | "
+                     f"{fmt(a, 'rms')} | {fmt(a, 'max')} | {ratio:.2f} | "
+                     f"{fmt(a, 'ripple', 2)} | {fmt(a, 'copper', 2)} | "
+                     f"{fmt(a, 'dnrmse', 2)} |")
+    return lines + ['']
+
+
+def _robustness(rows):
+    lines = ['**robustness** (default controller, 1 kHz, 0.001″)', '',
+             '| case | reference | RMS ″ | max ″ | dist. nrmse |', '|---|---|---|---|---|']
+    for row in rows:
+        a = row['agg']
+        lines.append(f"| {row['case']} | {row['reference']} | {fmt(a, 'rms')} | "
+                     f"{fmt(a, 'max')} | {fmt(a, 'dnrmse', 2)} |")
+    return lines
+
+
+def _hop(hops, name):
+    v = hops.get(name, {})
+    return f"{v.get('median', float('nan')) / 1e3:.2f} / {v.get('p99', float('nan')) / 1e3:.2f}"
+
+
+def _timing(rows):
+    lines = ['', '**loop timing** (default controller, sine; latency in ms, median / p99 / '
+             'max; hops = DDS source → received, median / p99)', '',
+             '| run | sim-s / wall-s | late | missed | loop latency | hop encoder | '
+             'hop state | hop command | CPU % |', '|---|---|---|---|---|---|---|---|---|']
+    for g in rows:
+        cpu = ', '.join(f'{k} {v:.0f}' for k, v in sorted(g['cpu'].items()))
+        lines.append(f"| {g['run']} | {g['speed']:.2f} | {g['late_pct']:.1f} % | "
+                     f"{g['missed_pct']:.1f} % | {g['lat'][0] / 1e3:.2f} / "
+                     f"{g['lat'][1] / 1e3:.2f} / {g['lat'][2] / 1e3:.1f} | "
+                     f"{_hop(g['hops'], 'encoder')} | {_hop(g['hops'], 'state')} | "
+                     f"{_hop(g['hops'], 'command')} | {cpu} |")
+    return lines
+
+
+def _graph(rows):
+    lines = ['', '**graph check** (default scenario, sine, 1 kHz, seed 1)', '',
+             '| run | RMS ″ | max ″ | sim-s / wall-s | late | missed |',
+             '|---|---|---|---|---|---|']
+    for g in rows:
+        lines.append(f"| {g['run']} | {g['rms']:.5f} | {g['max']:.5f} | "
+                     f"{g['speed']:.2f} | {g['late']} | {g['missed']} |")
+    return lines
+
+
+def _cell(x, d=2):
+    return '–' if x is None else (f'{x:.{d}f}' if isinstance(x, float) else str(x))
+
+
+def _faults(rows):
+    lines = ['', '**faults in the graph** (sine; recovery = time after the node is back '
+             'until the first 1 s in which every 0.2 s window of the error is below '
+             '1.5× the worst window before the fault)',
+             '', '| run | RMS ″ | max ″ | back at s | samples without it | max ″ while out '
+             '| recovery s | degraded cmds | safe-state entries | commands lost |',
+             '|---|---|---|---|---|---|---|---|---|---|']
+    for g in rows:
+        lines.append(f"| {g['run']} | {_cell(g['rms'], 5)} | {_cell(g['max'], 4)} | "
+                     f"{_cell(g['back_s'], 3)} | {_cell(g['missing'])} | "
+                     f"{_cell(g['max_during'], 4)} | {_cell(g['recovery_s'])} | "
+                     f"{g['degraded_commands']} | {g['safe_state_entries']} | "
+                     f"{g['lost_commands']} |" + (f" FAILED: {g['failure']}" if g['failure']
+                                                  else ''))
+    return lines

@@ -1,0 +1,124 @@
+"""The metrics of a graph run: the recorder's score, the interruptions, the nodes'
+own counters (from their last /diagnostics), timing and CPU.
+
+Keys and meanings: docs/robustness.md (faults, safe state) and docs/results.md
+(timing).
+"""
+import os
+
+from ..core.control.reference import make_reference
+from ..core.metrics import zero_runs
+from ..ros.recorder_node import plot_traces
+from .interruptions import score
+from .mcap_record import write_mcap
+from .plot import friction_figure, trace_figures
+
+#: metric <- (node, diagnostics key, kind); kind int, float (NaN if absent) or count
+#: (0 if absent)
+FROM_DIAGNOSTICS = {
+    'sim_time_s': ('plant', 'sim_time_s', 'count'),
+    'run_wall_time_s': ('plant', 'wall_time_s', 'count'),
+    'achieved_rate_hz': ('plant', 'achieved_rate_hz', 'count'),
+    'late_commands': ('plant', 'late_commands', 'int'),
+    'missed_commands': ('plant', 'missed_commands', 'int'),
+    'late_ticks': ('plant', 'late_ticks', 'int'),
+    'max_lateness_us': ('plant', 'max_lateness_us', 'float'),
+    'resent_samples': ('plant', 'resent', 'int'),
+    'loop_latency_median_us': ('plant', 'loop_latency_median_us', 'float'),
+    'loop_latency_p99_us': ('plant', 'loop_latency_p99_us', 'float'),
+    'loop_latency_max_us': ('plant', 'loop_latency_max_us', 'float'),
+    'injected_command_losses': ('plant', 'injected_command_losses', 'int'),
+    'safe_state_entries': ('plant', 'safe_state_entries', 'int'),
+    'safe_state_exits': ('plant', 'safe_state_exits', 'int'),
+    'answered_commands': ('plant', 'answered_commands', 'int'),
+    'commands_received': ('plant', 'commands', 'int'),
+    'degraded_entries': ('controller', 'degraded_entries', 'int'),
+    'degraded_exits': ('controller', 'degraded_exits', 'int'),
+    'degraded_commands': ('controller', 'degraded_commands', 'int'),
+    'last_degraded_sample': ('controller', 'last_degraded_sample', 'int'),
+    'recovered_at_sample': ('controller', 'recovered_at_sample', 'int'),
+    'degraded_from_sample': ('controller', 'degraded_from_sample', 'int'),
+    'controller_commands': ('controller', 'commands', 'int'),
+    'injected_encoder_losses': ('observer', 'injected_encoder_losses', 'int'),
+    'observer_resyncs': ('observer', 'resyncs', 'int'),
+    'observer_gaps': ('observer', 'gaps', 'int'),
+    'observer_voltage_mismatch': ('observer', 'voltage_mismatch', 'int'),
+}
+#: hop latency (DDS source -> received) as the receiving node measures it
+HOPS = {'encoder': 'observer', 'state': 'controller', 'command': 'plant'}
+
+
+def report(run):
+    """The metrics dict of a finished (or failed, or interrupted) GraphRun."""
+    rec = run.recording.node
+    status = {n: rec.status(n) for n in HOPS.values()}
+    m = _score(run, rec)
+    if run.record is not None:
+        write_mcap(run.record, sorted(rec.bag, key=lambda r: r[3]))
+        m['record'] = run.record
+        m['recorded_messages'] = len(rec.bag)
+    m.update(_counters(status))
+    m.update(_run_fields(run, status))
+    (m['applied_voltage_samples'], m['applied_voltage_max_abs'],
+     m['zero_voltage_runs']) = _applied_voltage_counts(
+        rec, status['plant'].integer('first_command_tick', -1))
+    if run.failure:
+        m['failure'] = run.failure
+        m['logs'] = run.log_dir
+    return m
+
+
+def _score(run, rec):
+    """The recorder's score of the run, its interruptions and (--plot) figures."""
+    sc = run.sc
+    try:
+        m, _, col = rec.score(sc.settle_s, run.n_steps, reference_obj=make_reference(sc))
+    except (RuntimeError, ValueError) as exc:
+        return {'error': str(exc)}
+    run._note_returns(rec)
+    series = rec.series() if run.events else {}
+    m['interruptions'] = [ev.report() for ev in score(run.events, series, col, sc)]
+    if run.plot is not None:
+        os.makedirs(run.plot, exist_ok=True)
+        friction_figure(sc, os.path.join(run.plot, 'fig2_friction.png'))
+        m['figures'] = trace_figures(plot_traces(col), sc.reference, sc.settle_s, run.plot)
+    return m
+
+
+def _counters(status):
+    out = {}
+    for metric, (node, key, kind) in FROM_DIAGNOSTICS.items():
+        st = status[node]
+        out[metric] = (st.integer(key) if kind == 'int' else
+                       st.number(key, float('nan')) if kind == 'float' else st.number(key))
+    plant = status['plant']
+    out['rejected_commands'] = plant.integer('rejected_nonfinite') + plant.integer(
+        'rejected_future')
+    out['hop_latency_us'] = {
+        hop: {q: float(status[node][f'hop_{hop}_{q}_us']) for q in ('median', 'p99', 'max')
+              if f'hop_{hop}_{q}_us' in status[node]} for hop, node in HOPS.items()}
+    return out
+
+
+def _run_fields(run, status):
+    sc, wall = run.sc, run.marks.get('wall_time_s', 0.0)
+    return {
+        'mode': sc.mode, 'reference': sc.reference, 'rate_hz': sc.rate_hz, 'seed': sc.seed,
+        'duration_s': sc.duration_s, 'wall_time_s': wall,
+        'discovery_s': run.marks.get('discovery_s', float('nan')),
+        'domain_id': run.domain, 'exit_codes': run.exit_codes,
+        'interrupted': run.interrupted, 'delay_compensation': sc.delay_compensation,
+        'processes': 'container' if run.container else 'separate',
+        'cpu_percent': {n: 100.0 * c / wall for n, c in run.cpu.items()} if wall else {},
+        'restarts': {n: c for n, c in run.restarts.items() if c},
+    }
+
+
+def _applied_voltage_counts(rec, first_command_tick):
+    """(recorded applied-voltage samples, largest |V|, runs of 0 V from the plant's first
+    command on): the safe-state entries as the recorder saw them (metrics.zero_runs)."""
+    applied = rec.series(('applied_voltage',))['applied_voltage']
+    idx = sorted(applied)
+    volts = [applied[i][0] for i in idx]
+    first = next((n for n, i in enumerate(idx) if i >= first_command_tick), len(idx))
+    return len(applied), max(map(abs, volts), default=0.0), zero_runs(volts, first)

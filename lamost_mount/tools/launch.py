@@ -1,0 +1,116 @@
+"""lamost-mount-launch: the node graph on a scenario, with its metrics.
+
+    lamost-mount-launch --mode lockstep --reference both --duration 20
+
+Starts plant, observer and controller (tools/graph.py: processes, recorder,
+restarts, faults), prints the metrics of each reference and writes them as
+JSON with --json. The launcher's name notwithstanding this is a Python program,
+not a ROS 2 launch file (ros2launch is not installable from PyPI).
+"""
+import os
+import sys
+
+from ..core.config import ConfigError
+from .cli import references, scenario_from_args, scenario_parser, write_json
+from .graph import NODES, STOP, run_graph, stop_on_signals
+
+
+def format_graph_summary(m):
+    if 'position_error_rms_arcsec' not in m:
+        return f"{m['mode']}: no result ({m.get('error', m.get('failure'))})"
+    return (f"{m['mode']} graph, {m['reference']}, {m['rate_hz']:.0f} Hz, seed {m['seed']}: "
+            f"position error RMS {m['position_error_rms_arcsec']:.5f}\" max "
+            f"{m['position_error_max_arcsec']:.5f}\" (t >= {m['settle_s']:g} s); "
+            f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, acceleration nrmse "
+            f"{m['acceleration_estimate_nrmse']:.3f}, voltage RMS {m['voltage_rms']:.2f} V; "
+            f"{m['sim_time_s']:.1f} s simulated in {m['run_wall_time_s']:.1f} s "
+            f"({m['achieved_rate_hz']:.0f} samples/s), late {m['late_commands']}, "
+            f"missed {m['missed_commands']}" + ''.join(
+                f"; {ev['node']} died at {ev['died_sim_s']:.2f} s, back at "
+                f"{_fmt(ev.get('back_sim_s'))} s, tracking recovered in "
+                f"{_fmt(ev.get('recovery_s'))} s" for ev in m.get('interruptions', [])))
+
+
+def _fmt(x):
+    return 'never' if x is None else f'{x:.2f}'
+
+
+def build_parser():
+    ap = scenario_parser('lamost-mount-launch', __doc__.split('\n')[0])
+    ap.add_argument('--mode', choices=('lockstep', 'realtime'))
+    ap.add_argument('--delay-compensation', action='store_true',
+                    help='observer one-step prediction (realtime; lockstep with '
+                         'command_delay_steps = 1)')
+    ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: isolated)')
+    ap.add_argument('--record', metavar='FILE.mcap',
+                    help='record every topic to MCAP (ROS 2 encoding); with --reference '
+                         "both, '-sine'/'-slope' is inserted before the suffix")
+    ap.add_argument('--fault', action='append', default=[], metavar='NODE@T',
+                    help='kill NODE (plant, observer, controller) with SIGKILL when the '
+                         'simulation reaches T s; repeatable')
+    ap.add_argument('--no-respawn', action='store_true',
+                    help='end the run when a node dies (default: restart it and report '
+                         'the interruption)')
+    ap.add_argument('--container', action='store_true',
+                    help='the three nodes in one process (composition), one runner')
+    return ap
+
+
+def parse_faults(items):
+    faults = []
+    for item in items:
+        name, sep, when = item.partition('@')
+        if not sep or name not in NODES:
+            raise ConfigError(f'--fault expects NODE@T with NODE one of {", ".join(NODES)}, '
+                              f'got {item!r}')
+        try:
+            faults.append((name, float(when)))
+        except ValueError:
+            raise ConfigError(f'--fault: T must be a number of seconds, got {when!r}') from None
+    return faults
+
+
+def record_path(record, ref, refs):
+    if record and len(refs) > 1:
+        stem, ext = os.path.splitext(record)
+        return f'{stem}-{ref}{ext or ".mcap"}'
+    return record
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    extra = (['mode=' + args.mode] if args.mode else []) + (
+        ['delay_compensation=true'] if args.delay_compensation else [])
+    args.set = extra + args.set
+    try:
+        sc = scenario_from_args(args)
+        faults = parse_faults(args.fault)
+    except ConfigError as exc:
+        print(f'lamost-mount-launch: {exc}', file=sys.stderr)
+        return 2
+    stop_on_signals()
+    refs = references(args, sc)
+    results = []
+    for ref in refs:
+        m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
+                      progress=not args.quiet, container=args.container,
+                      record=record_path(args.record, ref, refs), plot=args.plot,
+                      faults=faults, respawn=not args.no_respawn)
+        print(format_graph_summary(m), flush=True)
+        results.append(m)
+        if 'failure' in m or m.get('interrupted') or STOP.is_set():
+            break
+    if args.json:
+        write_json(args.json, results)
+    for m in results:
+        if 'failure' in m:
+            print(f"lamost-mount-launch: {m['failure']} (logs in {m.get('logs')})",
+                  file=sys.stderr)
+            return 1
+        if m.get('interrupted'):
+            return 130
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

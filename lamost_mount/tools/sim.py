@@ -1,0 +1,54 @@
+"""lamost-mount-sim: the offline simulator (one process, no ROS) on a scenario.
+
+    lamost-mount-sim --reference both --duration 20 --json out.json [--plot DIR]
+
+Runs the servo loop of core/loop/servo.py and prints the metrics per reference.
+"""
+import sys
+
+from ..core.config import ConfigError
+from ..core.loop.servo import simulate
+from .cli import references, scenario_from_args, scenario_parser, write_json
+
+
+def format_summary(m):
+    return (f"{m['reference']:>8s} {m['rate_hz']:.0f} Hz seed {m['seed']}: "
+            f"position error RMS {m['position_error_rms_arcsec']:.5f}\" "
+            f"max {m['position_error_max_arcsec']:.5f}\" (t >= {m['settle_s']:g} s); "
+            f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, "
+            f"acceleration nrmse {m['acceleration_estimate_nrmse']:.3f}, "
+            f"voltage RMS {m['voltage_rms']:.2f} V; "
+            f"{m['duration_s']:g} s simulated in {m['wall_time_s']:.2f} s wall")
+
+
+def main(argv=None):
+    args = scenario_parser('lamost-mount-sim', __doc__.split('\n')[0]).parse_args(argv)
+    try:
+        sc = scenario_from_args(args)
+    except ConfigError as exc:
+        print(f'lamost-mount-sim: {exc}', file=sys.stderr)
+        return 2
+
+    def progress(k, n):
+        if not args.quiet:
+            print(f'\r  {100 * k // n:3d}% ({k * sc.ts:.1f} s simulated)', end='',
+                  file=sys.stderr, flush=True)
+
+    results, traces = [], {}
+    for ref in references(args, sc):
+        m, traces[ref] = simulate(sc.replace(reference=ref), progress=progress)
+        if not args.quiet:
+            print(file=sys.stderr)
+        print(format_summary(m))
+        results.append(m)
+    if args.plot:
+        from .plot import write_all
+        for path in write_all(sc, args.plot, traces):
+            print(f'wrote {path}')
+    if args.json:
+        write_json(args.json, results)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

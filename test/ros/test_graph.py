@@ -1,0 +1,303 @@
+"""Integration tests: the real nodes as processes over DDS (one domain per test)."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import node_processes, ros_env
+from lamost_mount.tools.graph import Graph, run_graph
+from lamost_mount.ros.messages import TOPIC_TYPES, TOPICS
+from lamost_mount.core.config import Scenario, to_param_file
+from lamost_mount.core.loop.servo import simulate
+from lamost_mount.tools.topics import list_topics
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def start_graph(tmp_path, domain, sc, names=('plant', 'observer', 'controller')):
+    params = tmp_path / 'params.yaml'
+    params.write_text(to_param_file(sc))
+    return Graph(str(params), ros_env(domain), str(tmp_path), names=names)
+
+
+def assert_no_node_left(domain, timeout=5.0):
+    end = time.monotonic() + timeout
+    while node_processes(domain) and time.monotonic() < end:
+        time.sleep(0.1)
+    assert node_processes(domain) == []
+
+
+def plant_diagnostics(probe, seconds):
+    """Every /diagnostics status of the plant received within ``seconds``."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    got = []
+
+    def cb(msg):
+        got.extend({kv.key: kv.value for kv in st.values} for st in msg.status
+                   if st.name == 'lamost_mount/plant')
+    sub = probe.node.create_subscription(DiagnosticArray, TOPICS['diagnostics'], cb, 10)
+    probe.spin_for(seconds)
+    probe.node.destroy_subscription(sub)
+    return got
+
+
+#: how far the realtime plant may fall behind its schedule (it catches up after a
+#: stall: the schedule is absolute) - a busy machine stalls it for ~0.3 s
+SCHEDULE_LAG_S = 1.0
+
+
+def test_topics_exist_with_types_and_the_realtime_schedule(tmp_path, domain, probe):
+    """Realtime 1 kHz: every documented topic with its type; the plant's absolute
+    schedule - sample k is never published before origin + k ts, the stamps are
+    t_k = k / rate, and the plant never falls far behind (no drift: it catches up);
+    every tick is accounted on time or late. The achieved rate itself is a
+    benchmark figure (lamost-mount-bench), not asserted here."""
+    from sensor_msgs.msg import JointState
+    from lamost_mount.ros.messages import SampleClock
+    from lamost_mount.ros.qos import DATA_QOS
+    sc = Scenario(mode='realtime', delay_compensation=True, duration_s=30.0, settle_s=1.0)
+    clock = SampleClock(sc.rate_hz)
+    graph = start_graph(tmp_path, domain, sc)
+    try:
+        names = set(TOPICS.values())
+        probe.wait_for(lambda: names <= {t for t, *_ in list_topics(probe.node, True)},
+                       20.0, 'every documented topic')
+        listed = {t: types for t, types, _, _ in list_topics(probe.node, True)}
+        for key, name in TOPICS.items():
+            assert listed[name] == [TOPIC_TYPES[key]], name
+        got = []
+        probe.node.create_subscription(
+            JointState, TOPICS['encoder'],
+            lambda m: got.append((clock.index(m.header.stamp), m.header.stamp,
+                                  time.monotonic_ns())), DATA_QOS)
+        probe.wait_for(lambda: len(got) > 100, 20.0, 'encoder samples')
+        diags = [d for d in plant_diagnostics(probe, 5.0) if 'schedule_origin_ns' in d]
+        assert len(diags) >= 3, diags
+        origin = int(diags[-1]['schedule_origin_ns'])
+        ts_ns = clock.stamp_ns(1)
+        idx = [k for k, _, _ in got]
+        assert idx == sorted(set(idx))                                 # in order, once each
+        for k, stamp, received in got:
+            assert clock.to_msg(k, type(stamp)()) == stamp             # t_k = k / rate
+            assert received >= origin + k * ts_ns, k                   # never early
+        for d in diags:
+            assert float(d['schedule_lag_s']) < SCHEDULE_LAG_S, d
+            assert int(d['late_ticks']) <= int(d['sample'])
+        # the CLI lists the topics and measures the encoder, as `ros2 topic list -t` +
+        # `ros2 topic hz` would
+        cli = subprocess.run([sys.executable, '-m', 'lamost_mount.tools.topics', '--domain-id',
+                              str(domain), '--wait', '5', '--hz', '3', '--json'],
+                             capture_output=True, text=True, timeout=90)
+        assert cli.returncode == 0, cli.stderr
+        shown = {t['name']: t for t in json.loads(cli.stdout)}
+        assert set(TOPICS.values()) <= set(shown), sorted(shown)
+        assert shown[TOPICS['encoder']]['types'] == [TOPIC_TYPES['encoder']]
+        assert shown[TOPICS['encoder']]['hz']['window'] > 10
+    finally:
+        codes = graph.stop()
+    assert codes == {'plant': 0, 'observer': 0, 'controller': 0}
+    assert_no_node_left(domain)
+
+
+@pytest.mark.parametrize('reference,duration', [('sine', 8.0), ('slope', 6.0)])
+def test_lockstep_reproduces_offline_simulator(domain, reference, duration):
+    sc = Scenario(reference=reference, duration_s=duration, settle_s=3.0)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    off, _ = simulate(sc)
+    assert 'failure' not in m, m
+    assert m['samples_missing'] == 0 and m['samples_recorded'] == off['samples_scored'] + 3000
+    assert m['position_error_rms_arcsec'] <= 0.005
+    rel = abs(m['position_error_rms_arcsec'] / off['position_error_rms_arcsec'] - 1)
+    assert rel <= 0.05
+    # lockstep is deterministic: the same numbers as the offline loop, bit for bit
+    for key in ('position_error_rms_arcsec', 'position_error_max_arcsec',
+                'disturbance_estimate_nrmse', 'acceleration_estimate_nrmse', 'voltage_rms'):
+        assert m[key] == off[key], key
+    assert m['exit_codes'] == {'plant': 0, 'observer': 0, 'controller': 0}
+    assert_no_node_left(domain)
+
+
+def test_yaml_parameters_reach_nodes_and_runtime_changes(tmp_path, domain, probe):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    sc = Scenario(substeps=12, adaptation_rate=0.2, hosm_gain=20.0, rate_hz=500.0,
+                  reference='slope', duration_s=60.0, settle_s=1.0)
+    graph = start_graph(tmp_path, domain, sc)
+    try:
+        expect = {'plant': {'substeps': 12, 'rate_hz': 500.0},
+                  'observer': {'adaptation_rate': 0.2, 'rate_hz': 500.0},
+                  'controller': {'hosm_gain': 20.0, 'reference': 'slope'}}
+        clients = {n: AsyncParameterClient(probe.node, n) for n in expect}
+        for name, values in expect.items():
+            assert clients[name].wait_for_services(timeout_sec=20.0), name
+            got = probe.wait_future(clients[name].get_parameters(list(values)))
+            assert [v.double_value or v.integer_value or v.string_value
+                    for v in got.values] == list(values.values()), name
+        ctl = clients['controller']
+        res = probe.wait_future(ctl.set_parameters([Parameter('hosm_gain', value=60.0)]))
+        assert not res.results[0].successful
+        assert "'hosm_gain'" in res.results[0].reason
+        res = probe.wait_future(ctl.set_parameters([Parameter('hosm_gain', value=12.0)]))
+        assert res.results[0].successful
+        got = probe.wait_future(ctl.get_parameters(['hosm_gain']))
+        assert got.values[0].double_value == 12.0
+        res = probe.wait_future(clients['plant'].set_parameters(
+            [Parameter('R', value=3.0)]))
+        assert not res.results[0].successful and 'R' in res.results[0].reason
+    finally:
+        graph.stop()
+    assert_no_node_left(domain)
+
+
+def test_invalid_start_up_parameter_is_refused(domain):
+    env = ros_env(domain)
+    for node, arg, key in (('plant', 'R:=-1.0', "'R'"),
+                           ('controller', 'hosm_gain:=100.0', "'hosm_gain'"),
+                           ('observer', 'regressor:=cubic', "'regressor'")):
+        p = subprocess.run([sys.executable, '-m', f'lamost_mount.ros.{node}_node',
+                            '--ros-args', '-p', arg], env=env, capture_output=True,
+                           text=True, timeout=30)
+        assert p.returncode == 2, (node, p.stderr)
+        assert key in p.stderr and 'must be' in p.stderr
+
+
+def test_launcher_exits_zero_and_leaves_nothing(tmp_path, domain):
+    out = tmp_path / 'm.json'
+    p = subprocess.run([sys.executable, '-m', 'lamost_mount.tools.launch', '--duration', '2',
+                        '--settle', '1', '--domain-id', str(domain), '--json', str(out),
+                        '--quiet'], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    m = json.loads(out.read_text())
+    for key in ('position_error_rms_arcsec', 'mode', 'rate_hz', 'sim_time_s',
+                'wall_time_s', 'late_commands', 'missed_commands', 'achieved_rate_hz'):
+        assert key in m
+    assert m['sim_time_s'] == 2.0 and m['domain_id'] == domain
+    assert 'position error RMS' in p.stdout
+    assert_no_node_left(domain)
+
+
+@pytest.mark.parametrize('how', ['kill_observer', 'sigint', 'sigterm'])
+def test_launcher_shutdown_leaves_no_process(tmp_path, domain, probe, how):
+    # --no-respawn: a dead node ends the run (the default restarts it: test_restart.py)
+    p = subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.launch', '--duration', '600',
+                          '--domain-id', str(domain), '--quiet', '--no-respawn'],
+                         stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        probe.wait_for(lambda: {'plant', 'observer', 'controller'}
+                       <= set(probe.node.get_node_names()), 30.0, 'the three nodes')
+        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['drive_voltage']) == 1,
+                       10.0, 'the controller')
+        probe.spin_for(1.0)
+        if how == 'kill_observer':
+            victims = [pid for pid in node_processes(domain)
+                       if b'observer_node' in open(f'/proc/{pid}/cmdline', 'rb').read()]
+            assert len(victims) == 1
+            os.kill(victims[0], signal.SIGKILL)
+        else:
+            p.send_signal(signal.SIGINT if how == 'sigint' else signal.SIGTERM)
+        out, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    if how == 'kill_observer':
+        assert p.returncode == 1
+        assert 'observer' in err and 'exited' in err
+    else:
+        assert p.returncode == 130, err
+    assert_no_node_left(domain)
+
+
+@pytest.mark.skipif(shutil.which('colcon') is None, reason='colcon is not installed')
+def test_colcon_build_resolves_like_ros2_run(tmp_path, domain, probe):
+    """`ros2 run lamost_mount plant` = get_package_prefix(...)/lib/lamost_mount/plant."""
+    build = subprocess.run(['colcon', 'build', '--base-paths', REPO, '--build-base',
+                            str(tmp_path / 'build'), '--install-base',
+                            str(tmp_path / 'install')], cwd=tmp_path, capture_output=True,
+                           text=True, timeout=300)
+    assert build.returncode == 0, build.stdout + build.stderr
+    setup = tmp_path / 'install' / 'setup.bash'
+    script = ('source "$1" && python3 -c "from ament_index_python.packages import '
+              'get_package_prefix, get_package_share_directory as s; '
+              "print(get_package_prefix('lamost_mount')); print(s('lamost_mount'))\"")
+    q = subprocess.run(['bash', '-c', script, 'x', str(setup)], capture_output=True,
+                       text=True, env=ros_env(domain), timeout=60)
+    assert q.returncode == 0, q.stderr
+    prefix, share = q.stdout.split()
+    assert prefix == str(tmp_path / 'install' / 'lamost_mount')
+    assert os.path.isfile(os.path.join(share, 'package.xml'))
+    assert os.path.isfile(os.path.join(share, 'config', 'default.yaml'))
+    for exe in ('plant', 'observer', 'controller'):
+        path = os.path.join(prefix, 'lib', 'lamost_mount', exe)
+        assert os.access(path, os.X_OK), path
+    # start the resolved executable as `ros2 run` would, and see the node come up
+    plant = os.path.join(prefix, 'lib', 'lamost_mount', 'plant')
+    cfg = os.path.join(share, 'config', 'default.yaml')
+    proc = subprocess.Popen(['bash', '-c', 'source "$1" && exec "$2" --ros-args '
+                             '--params-file "$3"', 'x', str(setup), plant, cfg],
+                            env=ros_env(domain), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    try:
+        probe.wait_for(lambda: 'plant' in probe.node.get_node_names(), 30.0, 'plant node')
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=20)
+    assert proc.returncode == 0
+
+
+def test_recorded_traces_are_complete(domain):
+    """Every sample reaches the recorder: the score is over the whole run."""
+    sc = Scenario(duration_s=2.0, settle_s=0.5, rate_hz=500.0)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    assert m['samples_recorded'] == 1000 and m['samples_missing'] == 0
+    assert np.isfinite(m['position_error_rms_arcsec'])
+
+
+def test_nodes_are_console_scripts_on_path():
+    """A plain venv install puts the nodes and tools next to the interpreter."""
+    bindir = os.path.dirname(sys.executable)
+    for exe in ('plant', 'observer', 'controller', 'lamost-mount-plant',
+                'lamost-mount-observer', 'lamost-mount-controller', 'lamost-mount-sim',
+                'lamost-mount-launch', 'lamost-mount-topics'):
+        assert os.access(os.path.join(bindir, exe), os.X_OK), exe
+
+
+def test_container_mode_reproduces_offline(domain):
+    sc = Scenario(duration_s=2.0, settle_s=1.0)
+    m = run_graph(sc, domain_id=domain, progress=False, container=True)
+    off, _ = simulate(sc)
+    assert m['processes'] == 'container' and m['exit_codes'] == {'container': 0}
+    assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
+    assert_no_node_left(domain)
+
+
+@pytest.mark.parametrize('controller', ['pid', 'hosm_levant', 'hosm_true_accel'])
+def test_baselines_in_the_graph_reproduce_offline(domain, controller):
+    """Every comparison row also runs as the controller node, bit for bit."""
+    sc = Scenario(duration_s=1.5, settle_s=0.5, controller=controller)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    off, _ = simulate(sc)
+    assert 'failure' not in m, m
+    assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
+    assert m['observer_samples'] == m['samples_recorded']
+
+
+def test_slew_rate_limit_in_the_graph_reproduces_offline(domain):
+    """With voltage_rate_limit binding (20 V/ms against the HOSM's 48 V switching
+    steps) the plant publishes the slew-limited voltage it applies and the
+    observer predicts with it, as the offline loop does: bit for bit."""
+    sc = Scenario(duration_s=2.0, settle_s=1.0, voltage_rate_limit=20000.0)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    off, _ = simulate(sc)
+    nominal, _ = simulate(sc.replace(voltage_rate_limit=0.0))
+    assert off['voltage_rms'] < 0.9 * nominal['voltage_rms']         # the limit binds
+    assert 'failure' not in m, m
+    for key in ('position_error_rms_arcsec', 'disturbance_estimate_nrmse', 'voltage_rms'):
+        assert m[key] == off[key], key
+    assert_no_node_left(domain)

@@ -1,0 +1,46 @@
+"""--record: every topic of a run in MCAP (ROS 2 encoding), read back and checked."""
+import pytest
+
+from lamost_mount.tools.graph import run_graph
+from lamost_mount.ros.messages import TOPIC_TYPES, TOPICS
+from lamost_mount.core.control.reference import make_reference
+from lamost_mount.core.config import Scenario
+
+pytest.importorskip('mcap_ros2')
+
+
+def test_mcap_has_every_topic_with_counts_and_values(tmp_path, domain):
+    from mcap.reader import make_reader
+    from mcap_ros2.reader import read_ros2_messages
+    path = str(tmp_path / 'run.mcap')
+    sc = Scenario(duration_s=1.0, settle_s=0.5)
+    figs = tmp_path / 'figs'
+    m = run_graph(sc, domain_id=domain, progress=False, record=path, plot=str(figs))
+    assert 'failure' not in m and m['recorded_messages'] > 7000
+    # --plot on the launcher: the sine figures of the graph run, from the recorder
+    assert len(m['figures']) == 4 and (figs / 'fig2_friction.png').stat().st_size > 20_000
+    assert all(f.stat().st_size > 20_000 for f in figs.glob('fig*_sine.png'))
+    with open(path, 'rb') as fh:
+        summary = make_reader(fh).get_summary()
+    channels = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}
+    assert set(channels) == set(TOPICS.values())
+    for key, topic in TOPICS.items():
+        assert channels[topic].name == TOPIC_TYPES[key]
+        assert channels[topic].encoding == 'ros2msg'
+    per_topic = {}
+    for msg in read_ros2_messages(path):            # decodes with the stored schema text
+        stamp = msg.ros_msg.header.stamp if hasattr(msg.ros_msg, 'header') else None
+        key = round((stamp.sec + stamp.nanosec * 1e-9) * 1000) if stamp else None
+        per_topic.setdefault(msg.channel.topic, {})[key] = msg.ros_msg
+    n = 1000
+    for key in ('encoder', 'truth', 'observer_state', 'drive_voltage', 'reference',
+                'applied_voltage'):
+        assert sorted(per_topic[TOPICS[key]]) == list(range(n)), key
+    ref = make_reference(sc)
+    for k in (0, 137, 999):
+        r = per_topic[TOPICS['reference']][k].points[0]
+        assert r.positions[0] == ref.derivatives(k * sc.ts)[0]
+        u = per_topic[TOPICS['drive_voltage']][k].vector.x
+        assert abs(u) <= sc.hosm_gain
+        assert per_topic[TOPICS['applied_voltage']][k].vector.x == u
+        assert per_topic[TOPICS['encoder']][k].name == ['azimuth']

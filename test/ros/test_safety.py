@@ -1,0 +1,167 @@
+"""Fail-safe behaviour of the real nodes: hostile commands, a dead controller."""
+import math
+import signal
+import subprocess
+import time
+
+import pytest
+
+from geometry_msgs.msg import Vector3Stamped
+
+from conftest import ros_env
+from lamost_mount.tools.graph import node_command
+from lamost_mount.core.metrics import zero_runs
+from lamost_mount.ros.messages import TOPICS, SampleClock
+from lamost_mount.ros.qos import PUB_QOS, RECORD_QOS
+from lamost_mount.core.config import Scenario
+from test_graph import assert_no_node_left, start_graph
+
+
+def diag_values(probe, node):
+    """Latest /diagnostics values of a node, collected by spinning the probe."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    got = {}
+
+    def cb(msg):
+        for st in msg.status:
+            if st.name == f'lamost_mount/{node}':
+                got.update({kv.key: kv.value for kv in st.values})
+    sub = probe.node.create_subscription(DiagnosticArray, TOPICS['diagnostics'], cb, 10)
+    probe.wait_for(lambda: bool(got), 5.0, f'{node} diagnostics')
+    probe.node.destroy_subscription(sub)
+    return got
+
+
+def collect_applied(probe):
+    """Applied voltages as (sample index, volts), as they arrive."""
+    clock = SampleClock(250.0)
+    seen = []
+    sub = probe.node.create_subscription(
+        Vector3Stamped, TOPICS['applied_voltage'],
+        lambda m: seen.append((clock.index(m.header.stamp), m.vector.x)), RECORD_QOS)
+    return seen, sub
+
+
+def test_hostile_commands_never_reach_the_motor(tmp_path, domain, probe):
+    sc = Scenario(mode='realtime', rate_hz=250.0, duration_s=60.0, settle_s=1.0)
+    graph = start_graph(tmp_path, domain, sc)
+    try:
+        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['drive_voltage']) == 1,
+                       20.0, 'controller')
+        seen, _ = collect_applied(probe)
+        probe.wait_for(lambda: len(seen) > 50, 20.0, 'the loop running')
+        pub = probe.node.create_publisher(Vector3Stamped, TOPICS['drive_voltage'], PUB_QOS)
+        clock = SampleClock(sc.rate_hz)
+        msg = Vector3Stamped()
+        k_now = seen[-1][0]
+        for i in range(400):
+            msg.vector.x = (math.nan, math.inf, -math.inf, 1e6, -1e9, 47.0)[i % 6]
+            # stamps: far past, far future, and the present (racing the controller)
+            k = (0, 10 ** 7, k_now + i // 4)[i % 3]
+            clock.to_msg(k, msg.header.stamp)
+            pub.publish(msg)
+            probe.spin_for(0.002)
+        probe.spin_for(1.0)
+        values = [u for _, u in sorted(seen)]
+        assert all(math.isfinite(u) and abs(u) <= sc.voltage_limit for u in values)
+        d = diag_values(probe, 'plant')
+        assert int(d['rejected_nonfinite']) > 0 and int(d['rejected_absurd']) > 0
+        assert int(d['rejected_future']) + int(d['rejected_stale']) > 0
+        # the drive may have gone to its safe state (a loaded machine can hold the
+        # controller back for command_timeout_periods): then each time is a run of 0 V
+        # (no command of the controller or of the hostile publisher is 0 V exactly)
+        idx = [k for k, _ in sorted(seen)]
+        assert idx == list(range(idx[0], idx[0] + len(idx)))       # the whole stream
+        d = diag_values(probe, 'plant')
+        upto, first = int(d['sample']), int(d['first_command_tick'])
+        assert first >= 0
+        assert int(d['safe_state_entries']) >= zero_runs(
+            [u for k, u in sorted(seen) if first <= k < upto])
+    finally:
+        codes = graph.stop()
+    assert codes['plant'] == 0
+    assert_no_node_left(domain)
+
+
+def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
+        tmp_path, domain, probe):
+    """A dead controller: from command_timeout_periods samples after the last sample it
+    can have answered, the drive applies exactly 0 V (counted in sample time, whatever
+    the load); a restarted controller drives again."""
+    sc = Scenario(mode='realtime', rate_hz=250.0, duration_s=60.0, settle_s=1.0,
+                  command_timeout_periods=5)
+    clock = SampleClock(sc.rate_hz)
+    graph = start_graph(tmp_path, domain, sc)
+    extra = None
+    try:
+        probe.wait_for(lambda: probe.node.count_publishers(TOPICS['drive_voltage']) == 1,
+                       20.0, 'controller')
+        seen, _ = collect_applied(probe)
+        probe.wait_for(lambda: len(seen) > 250, 20.0, 'one second of the loop')
+        assert any(u != 0.0 for _, u in seen[-50:])          # it is driving
+        origin = int(diag_values(probe, 'plant')['schedule_origin_ns'])
+        graph.procs['controller'].send_signal(signal.SIGKILL)
+        graph.procs['controller'].wait(timeout=10)
+        # the last sample the controller can have answered: one published before it died
+        k_dead = (time.monotonic_ns() - origin) // clock.stamp_ns(1) + 1
+        probe.spin_for(1.0)
+        after = [u for k, u in seen if k > k_dead + sc.command_timeout_periods]
+        assert len(after) > 100 and all(u == 0.0 for u in after)
+        assert diag_values(probe, 'plant')['safe_state'] == 'True'
+        # restart the controller: commands return, the drive leaves its safe state
+        extra = subprocess.Popen(node_command('controller', str(tmp_path / 'params.yaml')),
+                                 env=ros_env(domain), stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL)
+        k_restart = seen[-1][0]
+        probe.wait_for(lambda: any(u != 0.0 for k, u in seen if k > k_restart), 30.0,
+                       'commands after the restart')
+        probe.spin_for(1.0)
+        assert int(diag_values(probe, 'plant')['safe_state_exits']) >= 1
+    finally:
+        if extra is not None:
+            extra.send_signal(signal.SIGINT)
+            extra.wait(timeout=20)
+        graph.stop()
+    assert_no_node_left(domain)
+
+
+def test_checkpoint_loader_refuses_foreign_globals(tmp_path):
+    """A pickle that would run code (os.system) is refused by name; a plant state
+    the node writes loads back."""
+    import io
+    import os
+    import pickle
+    from collections import deque
+
+    from lamost_mount.core.physics.encoder import Encoder
+    from lamost_mount.core.loop.link import LossyLink
+    from lamost_mount.core.loop.checkpoint import load_checkpoint
+    from lamost_mount.core.physics.plant import MountPlant
+    from lamost_mount.core.config import Scenario
+    import numpy as np
+
+    class Evil:
+        def __reduce__(self):
+            return (os.system, (f'touch {tmp_path}/pwned',))
+    for bad in (Evil(), {'k': 1, 'x': Evil()}):
+        with pytest.raises(pickle.UnpicklingError, match='refusing (posix|os).system'):
+            load_checkpoint(io.BytesIO(pickle.dumps(bad)))
+
+    class Launch:                           # the package's own process starter
+        def __reduce__(self):
+            from lamost_mount.tools.graph import Graph
+            return (Graph, ('p', None, str(tmp_path), ['plant'], ()))
+    with pytest.raises(pickle.UnpicklingError, match='refusing lamost_mount.tools.graph.Graph'):
+        load_checkpoint(io.BytesIO(pickle.dumps({'k': 1, 'g': Launch()})))
+    assert not (tmp_path / 'pwned').exists()
+    with pytest.raises(pickle.UnpicklingError, match='not a plant state'):
+        load_checkpoint(io.BytesIO(pickle.dumps([1, 2])))
+    sc = Scenario(command_drop_probability=0.1, command_extra_delay_s=0.002)
+    plant = MountPlant.from_scenario(sc)
+    plant.step(3.0, 1e-3)
+    st = {'k': 7, 'plant': plant, 'link': LossyLink.from_scenario(sc, 'command'),
+          'encoder': Encoder(1e-7, 1e-6, np.random.default_rng(3), 1e-8),
+          'answered': deque([1, 2])}
+    back = load_checkpoint(io.BytesIO(pickle.dumps(st, protocol=pickle.HIGHEST_PROTOCOL)))
+    assert back['k'] == 7 and back['plant'].theta == plant.theta
+    assert back['encoder'].measure(0.0, 0.0) == st['encoder'].measure(0.0, 0.0)

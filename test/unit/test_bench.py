@@ -1,0 +1,53 @@
+"""Benchmark helpers: ripple and copper-loss formulas, reproducible cells, the table."""
+import numpy as np
+import pytest
+
+from lamost_mount.tools import bench
+from lamost_mount.core.config import Scenario
+
+
+def test_torque_ripple_and_copper_loss_formulas():
+    t = np.arange(0, 1.0, 1e-3)
+    tr = {'t': t, 'torque': 5.0 + 2.0 * np.sign(np.sin(2 * np.pi * 250 * t))}
+    # a 250 Hz square wave of amplitude 2 about a 20 ms mean of 5: ripple 2 N*m RMS
+    assert bench.torque_ripple(tr, 0.1) == pytest.approx(2.0, rel=0.02)
+    sc = Scenario()
+    # mean R (T/Kt)^2 = 2 * mean((5 +- 2)^2) / 100 = 2 * (25 + 4) / 100
+    assert bench.copper_loss(tr, sc, 0.1) == pytest.approx(0.58, rel=0.02)
+
+
+def test_cells_are_reproducible_and_the_table_renders():
+    sc = Scenario(duration_s=2.0, settle_s=1.0, controller='pid')
+    a, b = bench.run_cell(sc, 'sine'), bench.run_cell(sc, 'sine')
+    assert a == b
+    agg = bench.aggregate([a, b])
+    row = {'reference': 'sine', 'rate_hz': 1000.0, 'noise_arcsec': 0.001, 'agg': agg}
+    results = {'meta': {'date': 'd', 'machine': 'm', 'setting': 'quick', 'duration_s': 2,
+                        'settle_s': 1, 'seeds': [1]},
+               'accuracy': [dict(row, row=bench.REFERENCE_ROW), dict(row, row='PID')],
+               'robustness': [dict(row, case='1 sample command delay')]}
+    md = bench.markdown(results)
+    assert '| PID | 1000 | 0.001 |' in md and '| 1.00 |' in md
+    assert bench.grid(True) == [(200.0, 0.001), (1000.0, 0.001), (5000.0, 0.001),
+                                (1000.0, 0.0), (1000.0, 0.01)]
+    assert len(bench.grid(False)) == 9
+
+
+def test_every_robustness_and_fault_case_is_a_valid_scenario():
+    for _, over in bench.ROBUSTNESS:
+        Scenario(duration_s=6.0, settle_s=2.0, **over)
+    cases = bench.fault_cases()
+    assert {n for _, _, f in cases for n, _ in f} == {'plant', 'observer', 'controller'}
+
+
+def test_fault_table_renders():
+    row = {'run': 'lockstep 1 kHz, plant killed at 4 s', 'rms': 0.004, 'max': 0.02,
+           'failure': None, 'back_s': 4.01, 'missing': 0, 'max_during': 0.01,
+           'recovery_s': 0.0, 'rms_before': 0.004, 'degraded_commands': 0,
+           'safe_state_entries': 0, 'lost_commands': 0}
+    results = {'meta': {'date': 'd', 'machine': 'm', 'setting': 'quick', 'duration_s': 2,
+                        'settle_s': 1, 'seeds': [1]}, 'accuracy': [], 'robustness': [],
+               'faults': [row, dict(row, recovery_s=None, back_s=None)]}
+    md = bench.markdown(results)
+    assert '| lockstep 1 kHz, plant killed at 4 s | 0.00400 | 0.0200 | 4.010 | 0 |' in md
+    assert '| – |' in md

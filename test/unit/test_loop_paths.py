@@ -1,0 +1,121 @@
+"""The loop paths (core/loop): what the nodes rely on when messages come in any
+order - the same sample gives the same output whatever the arrival order, a repeat
+gives the same output again, and the offline loop is the three paths in sequence."""
+import math
+
+import pytest
+
+from lamost_mount.core.config import ConfigError, Scenario
+from lamost_mount.core.loop.control import ControlPath
+from lamost_mount.core.loop.drive import DrivePath
+from lamost_mount.core.loop.estimation import EstimationPath
+from lamost_mount.core.loop.servo import ServoLoop, simulate
+
+
+def run_estimation(sc, voltages_first, n=300):
+    """Feed a drive's samples and voltages to an estimation path in a given order."""
+    drive, est = DrivePath(sc, 'sampled'), EstimationPath(sc, 'lockstep')
+    outs, applied = [], []
+    for k in range(n):
+        s = drive.measure()
+        if voltages_first and applied:
+            outs += est.voltage(k - 1, applied[-1])
+        outs += est.encoder(k, s.position, s.velocity)
+        if not voltages_first and applied:
+            outs += est.voltage(k - 1, applied[-1])
+        applied.append(drive.apply(3.0 * math.sin(0.05 * k)))
+    return [(o.idx, tuple(o.estimate)) for o in outs]
+
+
+@pytest.mark.parametrize('faults', [{}, dict(encoder_drop_probability=0.1,
+                                              encoder_extra_delay_s=0.002)])
+def test_estimation_path_is_independent_of_the_arrival_order(faults):
+    """Also with an encoder-path link: a sample that waited for its voltage goes
+    through the link when the voltage comes."""
+    sc = Scenario(**faults)
+    a, b = run_estimation(sc, True), run_estimation(sc, False)
+    assert a == b and len(a) == 300
+
+
+def test_estimation_path_waits_for_its_voltage_in_lockstep_and_repeats_a_sample():
+    sc = Scenario()
+    est = EstimationPath(sc, 'lockstep')
+    assert len(est.encoder(0, 1e-6, 0.0)) == 1
+    assert est.encoder(1, 1.1e-6, 0.0) == []            # voltage 0 not known yet
+    (out,) = est.voltage(0, 2.0)                        # now it is: sample 1 done
+    assert out.idx == 1 and out.age == 1
+    assert est.encoder(1, 1.1e-6, 0.0) == [out]         # re-sent: the same output
+    assert est.stats['duplicates'] == 1
+    assert est.encoder(0, 1e-6, 0.0) == [] and est.stats['rejected_stale'] == 1
+
+
+def test_estimation_path_refuses_absurd_and_nonfinite_samples():
+    est = EstimationPath(Scenario(), 'lockstep')
+    assert est.encoder(0, float('nan'), 0.0) == [] and est.stats['rejected_invalid'] == 1
+    assert est.encoder(0, 100.0, 0.0) == [] and est.stats['rejected_absurd'] == 1
+    est.encoder(0, 0.0, 0.0)
+    est.voltage(0, 0.0)
+    assert est.encoder(1, 0.01, 0.0) == []              # a jump of 0.01 rad in 1 ms
+    assert est.stats['rejected_absurd'] == 2
+
+
+def test_control_path_answers_once_whatever_the_order_of_encoder_and_estimate():
+    sc = Scenario()
+    a, b = ControlPath(sc, 'lockstep'), ControlPath(sc, 'lockstep')
+    (ca,) = a.encoder(0, 1e-6, 0.0) + a.estimate(0, 1e-6, 0.0, 0.0)
+    (cb,) = b.estimate(0, 1e-6, 0.0, 0.0) + b.encoder(0, 1e-6, 0.0)
+    assert ca == cb and abs(ca.volts) == sc.hosm_gain and not ca.degraded
+    assert a.estimate(0, 1e-6, 0.0, 0.0) == [ca]        # a repeat: the same command
+    assert a.estimate(3, 1e-6, 0.0, 0.0) == [] and a.stats['rejected_future'] == 1
+
+
+def test_control_path_refuses_non_finite_estimates():
+    c = ControlPath(Scenario(), 'lockstep')
+    assert c.estimate(0, float('inf'), 0.0, 0.0) == []
+    assert c.stats['rejected_invalid'] == 1
+
+
+def test_sampled_degraded_law_answers_when_the_estimate_is_known_missing():
+    """Offline outage: the degraded law waits for the sample's estimate (or its absence)."""
+    sc = Scenario(observer_timeout_periods=2, observer_recovery_periods=3)
+    c = ControlPath(sc, 'sampled')
+    for k in range(4):
+        c.encoder(k, 0.0, 0.0)
+        assert len(c.estimate(k, 0.0, 0.0, 0.0)) == 1
+    for k in (4, 5):                            # no estimates, not yet stale: no command
+        assert c.encoder(k, 0.0, 0.0) == [] and c.no_estimate(k) == []
+    assert c.encoder(6, 0.0, 0.0) == []         # stale (3 samples): held for its estimate
+    (cmd,) = c.no_estimate(6)                   # known missing: the degraded law answers
+    assert cmd.idx == 6 and cmd.degraded and c.watch.degraded
+    assert c.encoder(7, 0.0, 0.0) == []         # held for the estimate of 7
+    (cmd,) = c.estimate(7, 0.0, 0.0, 0.0)       # fresh estimates: not yet recovered
+    assert cmd.idx == 7 and cmd.degraded
+
+
+def test_drive_path_refuses_and_holds_in_realtime():
+    sc = Scenario(mode='realtime', rate_hz=250.0, command_timeout_periods=3)
+    d = DrivePath(sc)
+    assert d.check(float('nan')) == 'rejected_nonfinite' and d.check(1e6) == 'rejected_absurd'
+    assert d.offer(0, 5.0) == 'rejected_future'     # sample 0 not published yet
+    d.published = 0
+    assert d.offer(0, 5.0) is None
+    d.advance(d.tick()[0])
+    assert d.offer(0, 6.0) == 'rejected_stale'
+    volts = []
+    for k in range(1, 7):
+        d.published = k
+        u, _ = d.tick()
+        volts.append(u)
+        d.advance(u)
+    assert volts == [5.0, 5.0, 5.0, 0.0, 0.0, 0.0]    # 3 samples without: 0 V
+    assert d.stats['safe_state_entries'] == 1 and d.safe_state
+
+
+def test_offline_loop_refuses_compensation_without_one_sample_of_delay():
+    with pytest.raises(ConfigError, match='delay_compensation'):
+        ServoLoop(Scenario(mode='realtime', delay_compensation=True))
+
+
+def test_offline_loop_runs_the_paths_and_scores():
+    m, tr = simulate(Scenario(duration_s=2.0, settle_s=1.0))
+    assert m['position_error_rms_arcsec'] < 0.01 and len(tr['t']) == 2000
