@@ -37,8 +37,10 @@
     mode: 'lockstep'
     # offline simulator and lockstep plant: a command answering sample k is applied over [t_k+D, t_k+D+1) (realtime has at least 1 by transport) [samples]; an integer in [0, 100]
     command_delay_steps: 0
-    # observer publishes its one-step prediction (with the voltage already applied over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay; true or false
+    # observer publishes its prediction delay_compensation_steps samples ahead (over the voltages already applied or sent) and the controller tracks k(t_k+D): for a loop whose commands act D samples late; true or false
     delay_compensation: false
+    # D of delay_compensation: the samples from an encoder sample to the tick its command acts at (lockstep and offline: command_delay_steps = D) [samples]; an integer in [1, 100]
+    delay_compensation_steps: 1
     # fault injection: each command is lost with this probability (the drive holds the last command that arrived); seeded, see docs/robustness.md; a finite number in [0.0, 0.9]
     command_drop_probability: 0.0
     # fault injection: extra transport delay of every command (whole samples in lockstep and offline) [s]; a finite number in [0.0, 1.0]
@@ -75,6 +77,8 @@ plant:
     checkpoint_every: 100
     # /clock is published every clock_every samples [samples]; an integer in [1, 100000]
     clock_every: 1
+    # the run also waits for a message on /mount/start (the launcher sends it once its recorder has matched every writer, so it misses no sample); true or false
+    start_gate: false
     # load position at t = 0 [arcsec]; a finite number in [-1300000.0, 1300000.0]
     initial_position_arcsec: 0.0
     # encoder quantisation step (0: none) [arcsec]; a finite number in [0.0, 3600.0]

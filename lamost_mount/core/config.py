@@ -140,8 +140,12 @@ PARAMS = (
        'over [t_k+D, t_k+D+1) (realtime has at least 1 by transport)', 'samples',
        lo=0, hi=100),
     _p('delay_compensation', COMMON, False,
-       'observer publishes its one-step prediction (with the voltage already applied '
-       'over [t_k, t_k+1)) and the controller tracks k(t_k+1); for 1 sample of delay'),
+       'observer publishes its prediction delay_compensation_steps samples ahead (over the '
+       'voltages already applied or sent) and the controller tracks k(t_k+D): for a loop '
+       'whose commands act D samples late'),
+    _p('delay_compensation_steps', COMMON, 1,
+       'D of delay_compensation: the samples from an encoder sample to the tick its command '
+       'acts at (lockstep and offline: command_delay_steps = D)', 'samples', lo=1, hi=100),
     _p('command_drop_probability', COMMON, 0.0,
        'fault injection: each command is lost with this probability (the drive holds the '
        'last command that arrived); seeded, see docs/robustness.md', '', lo=0.0, hi=0.9),
@@ -189,6 +193,9 @@ PARAMS = (
        hi=1000),
     _p('clock_every', PLANT, 1, '/clock is published every clock_every samples', 'samples',
        lo=1, hi=100000),
+    _p('start_gate', PLANT, False,
+       'the run also waits for a message on /mount/start (the launcher sends it once its '
+       'recorder has matched every writer, so it misses no sample)'),
     _p('initial_position_arcsec', PLANT, 0.0, 'load position at t = 0', 'arcsec',
        lo=-1.3e6, hi=1.3e6),
     _p('encoder_resolution_arcsec', PLANT, 0.0, 'encoder quantisation step (0: none)',
@@ -339,9 +346,10 @@ def check_cross(values):
         raise ConfigError("parameter 'adaptation_rate' must be in (0, 2) with "
                           f"adaptation 'nlms', got {values['adaptation_rate']!r}")
     if values['delay_compensation'] and values['mode'] == 'lockstep' \
-            and values['command_delay_steps'] != 1:
-        raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = 1 "
-                          "in lockstep mode (it predicts one sample ahead), got "
+            and values['command_delay_steps'] != values['delay_compensation_steps']:
+        raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = "
+                          f"delay_compensation_steps ({values['delay_compensation_steps']!r}) "
+                          'in lockstep mode (it predicts that many samples ahead), got '
                           f"command_delay_steps={values['command_delay_steps']!r}")
     if values['delay_compensation'] and values['position_source'] == 'measured':
         raise ConfigError("parameter 'position_source' must be 'observer' with "
@@ -354,7 +362,7 @@ def check_cross(values):
               'encoder_extra_delay_s')
     if values['delay_compensation'] and any(values[f] > 0 for f in faults):
         raise ConfigError("parameter 'delay_compensation' works without injected faults only "
-                          f"({', '.join(faults)} = 0): it predicts exactly one sample")
+                          f"({', '.join(faults)} = 0): it predicts a fixed delay")
     if values['settle_s'] >= values['duration_s']:
         raise ConfigError(f"parameter 'settle_s' must be < duration_s "
                           f"({values['duration_s']!r}), got {values['settle_s']!r}")
@@ -391,6 +399,13 @@ class Scenario:
     def ts(self):
         """Sample period [s]."""
         return 1.0 / self.rate_hz
+
+    @property
+    def lead(self):
+        """Samples from an encoder sample to the stamp of what answers it: the
+        estimate and the command of sample k are stamped k + lead (the time they are
+        for): delay_compensation_steps with delay compensation, else 0."""
+        return self.delay_compensation_steps if self.delay_compensation else 0
 
     @property
     def J_eq(self):

@@ -20,13 +20,14 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..core.config import CONTROLLER
 from ..core.loop.control import ControlPath
-from .diagnostics import HopLatency, RateMeter, publish_status
-from .messages import (JOINT, TOPICS, SampleClock, joint_sample, set_point, trajectory_msg,
-                       trajectory_sample)
+from .diagnostics import HopLatency, RateMeter, Trace, publish_status
+from . import wire
+from .messages import TOPICS, SampleClock
 from .params import ParamBinding
 from .qos import DIAG_QOS, PUB_QOS, sub_qos
-from .runtime import run_node
+from .runtime import run_node, take_all
 
+WATCH_S = 0.05       # the encoder is taken at least this often without estimates
 RUNTIME = ('baseline_tuning', 'hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
            'sine_amplitude_arcsec', 'sine_offset_arcsec', 'sine_omega',
            'slope_rate_arcsec_s', 'slope_offset_arcsec', 'tracking_rate_arcsec_s',
@@ -46,6 +47,7 @@ class ControllerNode(Node):
         self.first_sample = None             # first sample this process published
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/observer/state publish -> take
+        self.trace = Trace('controller')
         self.pub_cmd = self.create_publisher(Vector3Stamped, TOPICS['drive_voltage'],
                                              PUB_QOS)
         self.pub_ref = self.create_publisher(JointTrajectory, TOPICS['reference'], PUB_QOS)
@@ -53,13 +55,22 @@ class ControllerNode(Node):
                                               DIAG_QOS)
         qos = sub_qos(sc)
         self.create_subscription(JointTrajectory, TOPICS['observer_state'], self._on_state,
-                                 qos)
-        self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder, qos)
+                                 qos, raw=True)
+        self.encoder = self.create_subscription(JointState, TOPICS['encoder'],
+                                                self._on_encoder, qos, raw=True)
+        # the encoder triggers a command only for the Levant state source and waits
+        # with the measured position; otherwise it serves the watch and the degraded
+        # law, and is taken before each estimate and at least every WATCH_S: it never
+        # wakes the process on its own
+        passive = self.path.source != 'levant' and not self.path.measured
+        self.passive_subscriptions = {self.encoder} if passive else set()
+        self.watch_ns = int(min(WATCH_S, sc.observer_timeout_periods * sc.ts / 2) * 1e9)
+        self.last_take_ns = time.monotonic_ns()
         if self.path.source == 'truth':
-            self.create_subscription(JointTrajectory, TOPICS['truth'], self._on_truth, qos)
-        self._m_cmd, self._m_ref = Vector3Stamped(), trajectory_msg()
-        self._m_cmd.header.frame_id = JOINT
+            self.create_subscription(JointTrajectory, TOPICS['truth'], self._on_truth, qos,
+                                     raw=True)
         self._degraded = False
+        self.later = []                      # work behind the critical output (runtime)
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -69,30 +80,46 @@ class ControllerNode(Node):
         self.get_logger().info(f'applied at runtime: {changes}')
 
     # ------------------------------------------------------------------ inputs
-    def _on_state(self, msg, info):
-        self.hop.add(info)
-        sample = trajectory_sample(msg)
-        if sample is None:
-            self.path.stats['rejected_invalid'] += 1
-            return
-        age = self.sclock.samples(msg.points[0].time_from_start)
-        self._publish(self.path.estimate(self.sclock.index(msg.header.stamp), *sample[:3],
-                                         age=age, now=time.monotonic()))
+    def _take_encoder(self):
+        self.last_take_ns = time.monotonic_ns()
+        if self.passive_subscriptions:
+            take_all(self.encoder, 1000)
 
-    def _on_encoder(self, msg):
-        sample = joint_sample(msg)
+    def deadline_ns(self):
+        """No estimate for watch_ns: take the encoder (the watch may call the observer
+        stale and the degraded law answer)."""
+        return self.last_take_ns + self.watch_ns if self.passive_subscriptions else None
+
+    def on_deadline(self):
+        self._take_encoder()
+
+    def _on_state(self, data, info):
+        self._take_encoder()
+        self.hop.add(info)
+        sample = wire.point(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
-        self._publish(self.path.encoder(self.sclock.index(msg.header.stamp), *sample,
+        ns, pos, vel, acc, _, age_ns = sample
+        self.trace('state_taken', self.sclock.index_ns(ns))
+        self._publish(self.path.estimate(self.sclock.index_ns(ns), pos, vel, acc,
+                                         age=self.sclock.index_ns(age_ns),
+                                         now=time.monotonic()))
+
+    def _on_encoder(self, data):
+        sample = wire.joint(data)
+        if sample is None:
+            self.path.stats['rejected_invalid'] += 1
+            return
+        self._publish(self.path.encoder(self.sclock.index_ns(sample[0]), *sample[1:],
                                         now=time.monotonic()))
 
-    def _on_truth(self, msg):
-        sample = trajectory_sample(msg)
+    def _on_truth(self, data):
+        sample = wire.point(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
-        self._publish(self.path.truth(self.sclock.index(msg.header.stamp), sample[2]))
+        self._publish(self.path.truth(self.sclock.index_ns(sample[0]), sample[3]))
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, commands):
@@ -100,14 +127,11 @@ class ControllerNode(Node):
         for idx, u, ref, _ in commands:
             if self.first_sample is None:
                 self.first_sample = idx      # this process's first (the launcher's outage)
-            m = self._m_cmd
-            self.sclock.to_msg(idx, m.header.stamp)
-            m.vector.x = u
-            self.pub_cmd.publish(m)
-            r = self._m_ref
-            self.sclock.to_msg(idx, r.header.stamp)
-            set_point(r, ref[0], ref[1], ref[2])
-            self.pub_ref.publish(r)
+            ns = self.sclock.stamp_ns(idx)
+            self.pub_cmd.publish(wire.VECTOR3.pack(ns, x=u))       # first: the plant waits
+            self.trace('command_out', idx)
+            self.later.append(lambda ns=ns, ref=ref: self.pub_ref.publish(wire.REFERENCE.pack(
+                ns, position=ref[0], velocity=ref[1], acceleration=ref[2])))
 
     def _log_watch(self):
         degraded = self.path.watch.degraded
@@ -144,7 +168,7 @@ class ControllerNode(Node):
                        self.sclock.to_msg(max(p.last_idx or 0, 0), Time()))
 
     def close(self):
-        pass
+        self.trace.write()
 
 
 def main(args=None):

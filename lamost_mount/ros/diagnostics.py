@@ -8,6 +8,7 @@ from collections import deque
 import os
 import time
 
+from . import scheduling
 from .messages import JOINT
 
 #: latency windows: the last this many samples (bounded memory in long runs)
@@ -28,7 +29,8 @@ def publish_status(pub, name, level, message, values, stamp):
     from diagnostic_msgs.msg import DiagnosticArray
     arr = DiagnosticArray()
     arr.header.stamp = stamp
-    arr.status = [diag_status(name, level, message, dict(values, pid=os.getpid()))]
+    arr.status = [diag_status(name, level, message,
+                              dict(values, pid=os.getpid(), **scheduling.APPLIED))]
     pub.publish(arr)
 
 
@@ -86,3 +88,28 @@ class RateMeter:
         last_n, last_t = self._mark if self._mark is not None else (count, now)
         self._mark = (count, now)
         return (count - last_n) / (now - last_t) if now > last_t else 0.0
+
+
+class Trace:
+    """Time stamps of the loop's events in one process, for the timing benchmark:
+    with LAMOST_MOUNT_TRACE=DIR each node keeps (event, sample, monotonic ns) of its
+    first TRACE_SAMPLES events and writes them to DIR/<node>-<pid>.json at exit."""
+
+    LIMIT = 200_000
+
+    def __init__(self, name):
+        self.dir = os.environ.get('LAMOST_MOUNT_TRACE')
+        self.name = name
+        self.events = [] if self.dir else None
+
+    def __call__(self, event, idx):
+        ev = self.events
+        if ev is not None and len(ev) < self.LIMIT:
+            ev.append((event, idx, time.monotonic_ns()))
+
+    def write(self):
+        if self.events:
+            import json
+            path = os.path.join(self.dir, f'{self.name}-{os.getpid()}.json')
+            with open(path, 'w', encoding='utf-8') as fh:
+                json.dump(self.events, fh)

@@ -24,6 +24,7 @@ TOPICS = {
     'truth': '/mount/truth',
     'clock': '/clock',
     'diagnostics': '/diagnostics',
+    'start': '/mount/start',
 }
 
 #: documented message type of every topic (docs/topics.md; checked by the tests)
@@ -38,6 +39,7 @@ TOPIC_TYPES = {
     'truth': 'trajectory_msgs/msg/JointTrajectory',
     'clock': 'rosgraph_msgs/msg/Clock',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'start': 'std_msgs/msg/Empty',
 }
 
 
@@ -60,7 +62,10 @@ class SampleClock:
 
     def index(self, stamp):
         """Sample index of a builtin_interfaces/Time stamp."""
-        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        return self.index_ns(stamp.sec * 1_000_000_000 + stamp.nanosec)
+
+    def index_ns(self, ns):
+        """Sample index of a time in nanoseconds."""
         return int(round(ns * self.rate / 1e9))
 
     def to_msg(self, k, stamp):
@@ -92,8 +97,9 @@ def set_point(msg, pos, vel, acc, effort=None):
         pt.effort = [effort]
 
 
-def trajectory_sample(msg):
-    """(position, velocity, acceleration, effort) of the azimuth point, or None."""
+def trajectory_sample(msg, check=True):
+    """(position, velocity, acceleration, effort) of the azimuth point, or None (or if
+    ``check``, not all finite)."""
     try:
         i = list(msg.joint_names).index(JOINT)
         pt = msg.points[0]
@@ -101,14 +107,15 @@ def trajectory_sample(msg):
                 float(pt.effort[i]) if len(pt.effort) > i else 0.0)
     except (ValueError, IndexError):
         return None
-    return vals if finite(*vals) else None
+    return vals if not check or finite(*vals) else None
 
 
-def joint_sample(msg):
-    """(position, velocity) of the azimuth joint in a JointState, or None if invalid."""
+def joint_sample(msg, check=True):
+    """(position, velocity) of the azimuth joint in a JointState, or None (or if
+    ``check``, not both finite)."""
     try:
         i = list(msg.name).index(JOINT)
         pos, vel = float(msg.position[i]), float(msg.velocity[i])
     except (ValueError, IndexError):
         return None
-    return (pos, vel) if finite(pos, vel) else None
+    return (pos, vel) if not check or finite(pos, vel) else None

@@ -6,11 +6,9 @@ and the estimate's age in one JointTrajectory: what the controller needs, one
 message per hop), then the acceleration and disturbance again as AccelStamped /
 WrenchStamped for plotting tools.
 
-Voltages: in lockstep without command faults or a slew-rate limit the voltage
-over [t_j, t_j+1) is clamp(command of sample j - command_delay_steps), taken
-from the command itself (which reaches the plant and this node at once: the
-plant's applied-voltage message stays off the loop's critical path and is
-checked against it); otherwise the plant's /mount/applied_voltage.
+Voltages: the plant's /mount/applied_voltage (it publishes the voltage a step
+needs before the encoder sample of that step); in realtime with a prediction
+over more than one sample also the commands sent but not yet applied.
 
 A restarted observer in lockstep joins the running loop deliberately
 (:meth:`ObserverNode._joining`) and starts at the newest sample.
@@ -30,11 +28,12 @@ from trajectory_msgs.msg import JointTrajectory
 from ..core.config import OBSERVER
 from ..core.loop.estimation import EstimationPath
 from ..core.loop.inputs import finite
-from .diagnostics import HopLatency, RateMeter, publish_status
-from .messages import JOINT, TOPICS, SampleClock, joint_sample, set_point, trajectory_msg
+from .diagnostics import HopLatency, RateMeter, Trace, publish_status
+from . import wire
+from .messages import TOPICS, SampleClock
 from .params import ParamBinding
 from .qos import DIAG_QOS, PUB_QOS, sub_qos
-from .runtime import run_node
+from .runtime import run_node, take_all
 
 RUNTIME = ('adaptation_rate', 'adaptation_regularisation', 'leakage', 'theta_bound')
 JOIN_SETTLE_S = 1.0  # lockstep restart: the graph must hold this long before the start
@@ -55,8 +54,10 @@ class ObserverNode(Node):
         self._join_mark = None
         self.first_sample = None             # first sample this process published
         self._resyncs = 0
+        self.later = []                      # work behind the critical output (runtime)
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/encoder publish -> take
+        self.trace = Trace('observer')
         self.pub_state = self.create_publisher(JointTrajectory, TOPICS['observer_state'],
                                                PUB_QOS)
         self.pub_acc = self.create_publisher(AccelStamped, TOPICS['observer_acceleration'],
@@ -67,49 +68,58 @@ class ObserverNode(Node):
                                               DIAG_QOS)
         qos = sub_qos(sc)
         self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
-                                 self._on_applied, qos)
-        command_faults = sc.command_drop_probability > 0 or sc.command_extra_delay_s > 0
-        if not self.realtime and not command_faults and sc.voltage_rate_limit == 0:
-            self.lead = 1 if sc.delay_compensation else 0
-            for j in range(sc.command_delay_steps):
-                self.path.voltage(j, 0.0, from_drive=False)
-            self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],
-                                     self._on_command, qos)
-        self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder, qos)
-        self._m_state, self._m_acc, self._m_dist = (trajectory_msg(), AccelStamped(),
-                                                    WrenchStamped())
-        self._m_acc.header.frame_id = self._m_dist.header.frame_id = JOINT
+                                 self._on_applied, qos, raw=True)
+        self.passive_subscriptions = set()   # taken when an encoder sample comes
+        if self._voltage_from_commands(sc):
+            # a command stamped s acts over [t_s, t_s+1) when it is in time
+            self.commands = self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],
+                                                     self._on_command, qos, raw=True)
+            self.passive_subscriptions.add(self.commands)
+        self.create_subscription(JointState, TOPICS['encoder'], self._on_encoder, qos,
+                                 raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         if self.realtime and self.path.held.delay_ns > 0:
             self.create_timer(min(sc.ts, 0.001), lambda: self._publish(
                 self.path.release_held()), clock=steady)
 
+    @staticmethod
+    def _voltage_from_commands(sc):
+        """Realtime with a prediction over more than one sample: the voltages still
+        to come are those of the commands sent but not yet applied. (Otherwise the
+        plant's applied voltages are all the observer needs: the plant publishes them
+        before the encoder sample whose step needs them.)"""
+        return sc.mode == 'realtime' and sc.lead > 1
+
     # ------------------------------------------------------------------ inputs
-    def _on_command(self, msg):
-        """Lockstep: the voltage a command will be applied as (clamped as the drive
-        clamps it; the drive refuses a non-finite one)."""
-        u = msg.vector.x
+    def _on_command(self, data):
+        """The voltage a command will be applied as (clamped as the drive clamps it;
+        the drive refuses a non-finite one)."""
+        ns, u = wire.vector(data)
         if not finite(u):
             return
         lim = self.sc.voltage_limit
-        idx = self.sclock.index(msg.header.stamp) - self.lead + self.sc.command_delay_steps
+        idx = self.sclock.index_ns(ns)
         if not self.path.has_voltage(idx):
             self._publish(self.path.voltage(idx, max(-lim, min(lim, u)), from_drive=False))
 
-    def _on_applied(self, msg):
-        self._publish(self.path.voltage(self.sclock.index(msg.header.stamp), msg.vector.x))
+    def _on_applied(self, data):
+        ns, u = wire.vector(data)
+        self._publish(self.path.voltage(self.sclock.index_ns(ns), u))
 
-    def _on_encoder(self, msg, info):
+    def _on_encoder(self, data, info):
         self.hop.add(info)
-        sample = joint_sample(msg)
+        sample = wire.joint(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
-        idx = self.sclock.index(msg.header.stamp)
+        idx = self.sclock.index_ns(sample[0])
+        self.trace('encoder_taken', idx)
+        for sub in self.passive_subscriptions:
+            take_all(sub)                    # the commands sent so far
         if not self.joined and self._joining(idx):
             return
-        self._publish(self.path.encoder(idx, *sample))
+        self._publish(self.path.encoder(idx, *sample[1:]))
 
     def _joining(self, idx):
         """Lockstep: True while this observer, started into a running loop (its first
@@ -132,7 +142,7 @@ class ObserverNode(Node):
             return True
         if now - self._join_mark[1] < JOIN_SETTLE_S:
             return True
-        if not self.path.has_voltage(idx if self.sc.delay_compensation else idx - 1):
+        if not self.path.has_voltage(idx + self.sc.lead - 1):
             return True
         self.joined = True
         self.get_logger().info(f'joined the running loop at sample {idx}')
@@ -140,8 +150,9 @@ class ObserverNode(Node):
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, outputs):
-        """Each output: the state first (the controller waits for it), then the
-        acceleration and the disturbance for tools."""
+        """Each output: the state at once (the controller waits for it); the
+        acceleration, the disturbance and the next prediction when the runtime has
+        nothing else to do."""
         if self.path.stats['resyncs'] != self._resyncs:
             self._resyncs = self.path.stats['resyncs']
             self.get_logger().warn('a voltage can no longer come: estimate restarted at '
@@ -150,18 +161,19 @@ class ObserverNode(Node):
         for idx, est, age, _ in outputs:
             if self.first_sample is None:
                 self.first_sample = idx      # this process's first (the launcher's outage)
-            m = self._m_state
-            sc.to_msg(idx, m.header.stamp)
-            set_point(m, est.position, est.velocity, est.acceleration, est.disturbance)
-            sc.duration_to_msg(age, m.points[0].time_from_start)
-            self.pub_state.publish(m)
-            a, d = self._m_acc, self._m_dist
-            sc.to_msg(idx, a.header.stamp)
-            a.accel.angular.z = est.acceleration
-            self.pub_acc.publish(a)
-            sc.to_msg(idx, d.header.stamp)
-            d.wrench.torque.z = est.disturbance
-            self.pub_dist.publish(d)
+            ns = sc.stamp_ns(idx)
+            self.pub_state.publish(wire.TRAJECTORY.pack(
+                ns, position=est.position, velocity=est.velocity,
+                acceleration=est.acceleration, effort=est.disturbance,
+                age_ns=sc.stamp_ns(age)))
+            self.trace('state_out', idx)
+            self.later.append(lambda ns=ns, est=est: self._publish_for_tools(ns, est))
+        self.later.append(self.path.settle)
+
+    def _publish_for_tools(self, ns, est):
+        """Behind the state: the acceleration and the disturbance for plotting tools."""
+        self.pub_acc.publish(wire.ACCEL.pack(ns, z=est.acceleration))
+        self.pub_dist.publish(wire.WRENCH.pack(ns, z=est.disturbance))
 
     def _publish_diagnostics(self):
         p = self.path
@@ -180,7 +192,7 @@ class ObserverNode(Node):
                        self.sclock.to_msg(max(p.last_idx or 0, 0), Time()))
 
     def close(self):
-        pass
+        self.trace.write()
 
 
 def main(args=None):

@@ -5,8 +5,8 @@ lockstep: publish sample k (encoder first, then applied voltage, /clock,
     truth), wait for the command answering it, apply it, step, publish k+1. A
     sample is re-sent every WATCHDOG_S while no command comes.
 realtime: sample k is due at origin + k / rate_hz (absolute schedule, the
-    monotonic clock); at each tick the drive applies the newest valid command
-    and publishes the sample; commands are taken as they arrive.
+    monotonic clock); at each tick the plant takes the commands that came, the
+    drive applies the newest valid one and the plant publishes the sample.
 
 With checkpoint_file set the drive's state is saved every checkpoint_every
 samples; a plant started while that file exists resumes from it, replaying the
@@ -24,17 +24,19 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.config import PLANT
-from ..core.loop.checkpoint import load_checkpoint, save_checkpoint
+from ..core.loop.checkpoint import load_checkpoint, save_checkpoint, snapshot
 from ..core.loop.drive import DrivePath
-from .diagnostics import HopLatency, percentiles, publish_status
-from .messages import JOINT, TOPICS, SampleClock, set_point, trajectory_msg
+from .diagnostics import HopLatency, Trace, percentiles, publish_status
+from . import wire
+from .messages import TOPICS, SampleClock
 from .params import ParamBinding
-from .qos import CLOCK_QOS, DIAG_QOS, PUB_QOS, sub_qos
+from .qos import CLOCK_QOS, DIAG_QOS, PUB_QOS, START_QOS, sub_qos
 from .plant_resume import Resume
-from .runtime import run_node
+from .runtime import run_node, take_all
 
 WATCHDOG_S = 0.25              # lockstep: re-send a sample after this long
 START_SETTLE_S = 0.5           # the matched graph must hold this long before the start
@@ -50,17 +52,20 @@ class PlantNode(Node):
         self.sclock = SampleClock(sc.rate_hz)
         self.ts_ns = self.sclock.stamp_ns(1)
         self.drive = DrivePath(sc)
-        self.lead = 1 if sc.delay_compensation else 0     # command stamp = sample + lead
+        self.lead = sc.lead                  # command stamp = sample + lead
         self.started = self.finished = False
         self.origin_ns = None                # realtime: sample k due at origin + k ts
         self.tick_stats = dict(late_ticks=0, max_lateness_us=0.0)
         self._pub_ns = {}                    # sample -> monotonic ns of its encoder
         self.latency = HopLatency().samples  # encoder publish -> command, per sample [us]
         self.hop = HopLatency()              # /mount/drive_voltage publish -> take
+        self.trace = Trace('plant')
         self.wall = [None, None]             # run start, end (monotonic s)
         self._progress = (0, time.monotonic())
         self._graph_mark = None
         self.k0 = 0                          # first sample of this process (resume)
+        self.later = []                      # work behind the critical output (runtime)
+        self._next_checkpoint = 0
         self.pub_enc = self.create_publisher(JointState, TOPICS['encoder'], PUB_QOS)
         self.pub_app = self.create_publisher(Vector3Stamped, TOPICS['applied_voltage'],
                                              PUB_QOS)
@@ -68,14 +73,16 @@ class PlantNode(Node):
         self.pub_clock = self.create_publisher(ClockMsg, TOPICS['clock'], CLOCK_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
-        self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'], self._on_command,
-                                 sub_qos(sc))
+        self.commands = self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],
+                                                 self._on_command, sub_qos(sc), raw=True)
+        # realtime: the commands are taken at each tick (they never wake the process)
+        self.passive_subscriptions = {self.commands} if self.drive.realtime else set()
+        self.gate_open = not sc.start_gate
+        if sc.start_gate:
+            self.create_subscription(Empty, TOPICS['start'], self._on_start, START_QOS)
         self.resume = None
         if sc.checkpoint_file and os.path.exists(sc.checkpoint_file):
             self._load(sc.checkpoint_file)
-        self._m_enc, self._m_app = JointState(name=[JOINT]), Vector3Stamped()
-        self._m_truth, self._m_clock = trajectory_msg(), ClockMsg()
-        self._m_enc.header.frame_id = self._m_app.header.frame_id = JOINT
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self._start_timer = self.create_timer(0.02, self._try_start, clock=steady)
@@ -84,18 +91,21 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ start-up
     def _graph_settled(self):
-        """An observer listens and a controller can answer, and that graph has held
-        for START_SETTLE_S (discovery is two-sided: a reader this writer counts may
-        not yet take its first samples)."""
+        """An observer listens, a controller can answer (and with start_gate the
+        launcher said go), and that graph has held for START_SETTLE_S (discovery is
+        two-sided: a reader this writer counts may not yet take its first samples)."""
         graph = (self.pub_enc.get_subscription_count(),
                  self.count_publishers(TOPICS['drive_voltage']))
         now = time.monotonic()
-        if graph[0] < 1 or graph[1] < 1:
+        if graph[0] < 1 or graph[1] < 1 or not self.gate_open:
             self._graph_mark = None
             return False
         if self._graph_mark is None or self._graph_mark[0] != graph:
             self._graph_mark = (graph, now)
         return now - self._graph_mark[1] >= START_SETTLE_S
+
+    def _on_start(self, _msg):
+        self.gate_open = True
 
     def _try_start(self):
         if self.started or not self._graph_settled():
@@ -123,10 +133,9 @@ class PlantNode(Node):
 
     def _replay(self):
         first = self.drive.k
-        for j, truth, applied in self.drive.replay(self.resume.take()):
-            self._send_truth(j, truth)              # the dead process may not have
-            if applied is not None:                 # published these
-                self._publish_applied(j, applied)
+        for k, truth, j, volts in self.drive.replay(self.resume.take()):
+            self._send_truth(k, truth)              # the dead process may not have
+            self._publish_applied(j, volts)         # published these
         self.k0 = self.drive.k
         self.resume = None
         self.get_logger().warn(f'resumed from the checkpoint at sample {first}, replayed '
@@ -134,47 +143,50 @@ class PlantNode(Node):
                                f'{self.drive.k}')
 
     def _maybe_checkpoint(self):
-        if self.sc.checkpoint_file and self.drive.k % self.sc.checkpoint_every == 0:
-            save_checkpoint(self.sc.checkpoint_file, self.drive.state())
+        """Every checkpoint_every samples, right after a step (before the next
+        sample draws its noise): the snapshot now, the file written behind the
+        critical output."""
+        if self.sc.checkpoint_file and self.drive.k >= self._next_checkpoint:
+            data = snapshot(self.drive.state())
+            self.later.append(lambda: save_checkpoint(self.sc.checkpoint_file, data))
+            self._next_checkpoint = self.drive.k + self.sc.checkpoint_every
 
     # ------------------------------------------------------------------ publishing
-    def _publish_sample(self, applied_prev=None):
-        """Lockstep: sample k - the encoder first (the loop waits for it), then the
-        applied voltage(s), /clock and the truth."""
+    def _publish_sample(self, known=None):
+        """Lockstep: sample k - the voltage the last command made known first (the
+        observer's step needs it), then the encoder (the loop waits for it), /clock
+        and the truth. At the start: the voltages a command line knows already."""
         k = self.drive.k
+        self._known = [known] if known is not None else self.drive.known_voltages()
+        for j, volts in self._known:
+            self._publish_applied(j, volts)
         s = self._sample = self.drive.measure()
         self._send_encoder(k)
-        if applied_prev is not None:
-            self._publish_applied(k - 1, applied_prev)
-        line = self.drive.line_voltage()
-        if line is not None:
-            self._publish_applied(k, line)
+        self.later.append(lambda: self._for_tools(k, s.truth))
+
+    def _for_tools(self, k, truth):
+        """Behind the encoder: /clock and the truth."""
         self._publish_clock(k)
-        self._send_truth(k, s.truth)
+        self._send_truth(k, truth)
 
     def _send_encoder(self, k):
-        m, s = self._m_enc, self._sample
-        self.sclock.to_msg(k, m.header.stamp)
-        m.position, m.velocity = [s.position], [s.velocity]
+        s = self._sample
         self._pub_ns.setdefault(k, time.monotonic_ns())
-        self.pub_enc.publish(m)
+        self.pub_enc.publish(wire.JOINT_STATE.pack(self.sclock.stamp_ns(k),
+                                                   position=s.position, velocity=s.velocity))
+        self.trace('encoder_out', k)
 
     def _send_truth(self, k, tr):
-        t = self._m_truth
-        self.sclock.to_msg(k, t.header.stamp)
-        set_point(t, tr.theta, tr.omega, tr.accel, tr.disturbance)
-        self.pub_truth.publish(t)
+        self.pub_truth.publish(wire.TRAJECTORY.pack(
+            self.sclock.stamp_ns(k), position=tr.theta, velocity=tr.omega,
+            acceleration=tr.accel, effort=tr.disturbance, age_ns=0))
 
     def _publish_applied(self, k, u):
-        m = self._m_app
-        self.sclock.to_msg(k, m.header.stamp)
-        m.vector.x = u
-        self.pub_app.publish(m)
+        self.pub_app.publish(wire.VECTOR3.pack(self.sclock.stamp_ns(k), x=u))
 
     def _publish_clock(self, k):
         if k % self.sc.clock_every == 0:
-            self._m_clock.clock = self.sclock.to_msg(k, self._m_clock.clock)
-            self.pub_clock.publish(self._m_clock)
+            self.pub_clock.publish(wire.CLOCK.pack(self.sclock.stamp_ns(k)))
 
     def _note_latency(self, idx):
         t = self._pub_ns.pop(idx, None)
@@ -185,14 +197,16 @@ class PlantNode(Node):
                 del self._pub_ns[key]
 
     # ------------------------------------------------------------------ commands
-    def _on_command(self, msg, info):
+    def _on_command(self, data, info):
         self.hop.add(info)
-        u, drive = msg.vector.x, self.drive
+        ns, u = wire.vector(data)
+        drive = self.drive
         refused = drive.check(u)
         if refused:
             drive.stats[refused] += 1
             return
-        idx = self.sclock.index(msg.header.stamp) - self.lead     # sample it answers
+        idx = self.sclock.index_ns(ns) - self.lead               # sample it answers
+        self.trace('command_taken', idx)
         drive.stats['commands'] += 1
         if drive.realtime:
             refused = drive.offer(idx, u)
@@ -210,14 +224,13 @@ class PlantNode(Node):
         self._step_lockstep(u)
 
     def _step_lockstep(self, u):
-        applied_prev = self.drive.apply(u)
+        known = self.drive.apply(u)
         self._maybe_checkpoint()
         if self.drive.finished:
-            if applied_prev is not None:
-                self._publish_applied(self.drive.k - 1, applied_prev)
+            self._publish_applied(*known)
             self._finish()
             return
-        self._publish_sample(applied_prev)
+        self._publish_sample(known)
 
     def _watchdog(self):
         if not self.started or self.finished:
@@ -228,8 +241,8 @@ class PlantNode(Node):
             self._progress = (self.drive.k, now)
         elif now - t >= WATCHDOG_S:
             self.drive.stats['resent'] += 1
-            if self.drive.n_delay > 0:
-                self._publish_applied(k, self.drive.u_next)
+            for j, volts in self._known:            # the observer may have missed it
+                self._publish_applied(j, volts)
             self._send_encoder(k)
             self._send_truth(k, self._sample.truth)
             self._progress = (k, now)
@@ -247,6 +260,7 @@ class PlantNode(Node):
             self._finish()
             return
         k = self.drive.k
+        take_all(self.commands, 1000)        # what came since the last tick
         late_us = (time.monotonic_ns() - self.origin_ns - k * self.ts_ns) / 1000.0
         self.tick_stats['late_ticks'] += late_us > self.ts_ns / 2000.0
         self.tick_stats['max_lateness_us'] = max(self.tick_stats['max_lateness_us'], late_us)
@@ -258,10 +272,9 @@ class PlantNode(Node):
         self._sample = s = self.drive.measure()
         self._send_encoder(k)
         self.drive.published = k
-        self._publish_clock(k)
-        self._send_truth(k, s.truth)
-        self.drive.advance(u)
+        self.drive.advance(u)                # due before the next tick
         self._maybe_checkpoint()
+        self.later.append(lambda: self._for_tools(k, s.truth))
 
     # ------------------------------------------------------------------ end
     def _finish(self):
@@ -303,7 +316,7 @@ class PlantNode(Node):
         return DiagnosticStatus.OK, msg
 
     def close(self):
-        pass
+        self.trace.write()
 
 
 def main(args=None):

@@ -29,3 +29,7 @@ DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 def sub_qos(sc):
     """Subscription QoS of the nodes for the scenario's timing mode."""
     return DATA_QOS if sc.mode == 'realtime' else LOCKSTEP_QOS
+#: the launcher's go to the plant: reliable, latched (a late plant still gets it)
+START_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -15,12 +15,13 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.metrics import compute_metrics
 from .diagnostics import StatusValues
 from .messages import TOPIC_TYPES, TOPICS, SampleClock, message_class
-from .qos import CLOCK_QOS, DIAG_QOS, RECORD_QOS
+from .qos import CLOCK_QOS, DIAG_QOS, RECORD_QOS, START_QOS
 
 _Stamp = namedtuple('_Stamp', 'sec nanosec')
 
@@ -53,16 +54,19 @@ class RecorderNode(Node):
         self.diagnostics_at = {}         # node status name -> monotonic receipt time
         #: with record=True: (topic, type, cdr bytes, receipt time ns) of every topic
         self.bag = [] if record else None
-        for key, mtype in RECORDED.items():
-            self.create_subscription(mtype, TOPICS[key], self._make_cb(key), RECORD_QOS,
-                                     raw=True)
+        self.subs = {key: self.create_subscription(mtype, TOPICS[key], self._make_cb(key),
+                                                   RECORD_QOS, raw=True)
+                     for key, mtype in RECORDED.items()}
         if record:
             for key, type_name in TOPIC_TYPES.items():
-                if key in RECORDED:
+                if key in RECORDED or key == 'start':
                     continue
                 qos = {'clock': CLOCK_QOS, 'diagnostics': DIAG_QOS}.get(key, RECORD_QOS)
-                self.create_subscription(message_class(type_name), TOPICS[key],
-                                         self._make_cb(key), qos, raw=True)
+                sub = self.create_subscription(message_class(type_name), TOPICS[key],
+                                               self._make_cb(key), qos, raw=True)
+                if qos is RECORD_QOS:
+                    self.subs[key] = sub
+        self.pub_start = self.create_publisher(Empty, TOPICS['start'], START_QOS)
         self.create_subscription(DiagnosticArray, TOPICS['diagnostics'], self._on_diag,
                                  DIAG_QOS)
         self._truth_seen = set()
@@ -93,6 +97,14 @@ class RecorderNode(Node):
             with self.lock:
                 self.diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
                 self.diagnostics_at[st.name] = now
+
+    def writers_matched(self):
+        """True if every topic recorded reliably has a matched writer."""
+        return all(s.get_publisher_count() > 0 for s in self.subs.values())
+
+    def open_gate(self):
+        """Tell the plant (start_gate) that the run may start."""
+        self.pub_start.publish(Empty())
 
     def status_since(self, node, t):
         """True if a status of ``node`` arrived after monotonic time t."""

@@ -12,6 +12,7 @@ Shutdown: SIGINT, SIGTERM or the launcher's death set a flag (:class:`StopReques
 that the loop polls at least every ``MAX_WAIT_S``; the first request arms a
 backstop so the process ends within ``GRACE_S`` even if the clean-up hangs.
 """
+import faulthandler
 import os
 import signal
 import sys
@@ -21,15 +22,19 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
 from ..core.config import ConfigError
+from . import scheduling
 
 #: the launcher puts its process id here; a node whose parent is no longer that
 #: process (the launcher was killed) stops as on SIGTERM
 PARENT_ENV = 'LAMOST_MOUNT_PARENT_PID'
 #: after a stop request the process ends within this time even if the clean
-#: shutdown hangs (SIGALRM, whose default action ends the process)
-GRACE_S = 1.5
+#: shutdown hangs (SIGALRM, whose default action ends the process); a clean-up
+#: still running SLOW_S after the request dumps every thread's stack to stderr
+GRACE_S = 1.8
+SLOW_S = 1.2
 MAX_WAIT_S = 0.1
 TAKE_AT_ONCE = 16
+SERVICES_S = 0.05     # parameter services are served this often
 
 
 class StopRequest:
@@ -54,8 +59,10 @@ class StopRequest:
         if not self.requested:
             self.requested = True
             self.why = why
+            self.at = time.monotonic()
             if backstop:
                 signal.setitimer(signal.ITIMER_REAL, GRACE_S)
+                faulthandler.dump_traceback_later(SLOW_S, exit=False)
 
     def poll(self):
         """True once a stop was requested (or the launcher that started us is gone)."""
@@ -64,77 +71,125 @@ class StopRequest:
         return self.requested
 
 
-class Runtime:
-    """Waits on the entities of some nodes and runs their callbacks, one thread."""
+def take_all(sub, most=TAKE_AT_ONCE):
+    """Take what is queued on a subscription and call its callback for each (at most
+    ``most``: a flood must not hold back a deadline); returns how many. A node takes
+    its *passive* subscriptions (``passive_subscriptions``: not in the wait set,
+    they never wake the process) this way when it needs them."""
+    plain = sub._callback_type is Subscription.CallbackType.MessageOnly
+    for n in range(most):
+        msg_info = sub.handle.take_message(sub.msg_type, sub.raw)
+        if msg_info is None:
+            return n
+        if plain:
+            sub.callback(msg_info[0])
+        else:
+            sub.callback(*msg_info)
+    return most
 
-    def __init__(self, nodes, context):
+
+class Runtime:
+    """Runs the callbacks of some nodes, one thread (see the module doc).
+
+    Each round: take what is already queued on the subscriptions (no wait: an
+    intra-process message, or one that came while a callback ran, is taken at
+    once); if none, run the nodes' deferred work (``node.later``: callables a
+    node queues behind its critical output); only then wait on the wait set until
+    a message, a timer or the next deadline. Parameter services are served from a
+    second wait set every SERVICES_S (their latency does not matter, their cost
+    in every wait does)."""
+
+    def __init__(self, nodes, context, take_at_once=TAKE_AT_ONCE):
         self.nodes = list(nodes)
         self.context = context
+        self.take_at_once = take_at_once
         self._shape = None
-        self._ws = None
+        self._ws = self._ws_services = None
         self._subs, self._timers, self._services = [], [], []
+        self._services_at = 0
 
     def _refresh(self):
-        """(Re)build the wait set when the nodes' entities changed."""
+        """(Re)build the wait sets when the nodes' entities changed."""
         shape = tuple((len(n._subscriptions), len(n._timers), len(n._services))
                       for n in self.nodes)
         if shape == self._shape:
             return
         self._shape = shape
-        self._subs = [s for n in self.nodes for s in n.subscriptions]
+        self._subs = [s for n in self.nodes for s in n.subscriptions
+                      if s not in getattr(n, 'passive_subscriptions', ())]
         self._timers = [t for n in self.nodes for t in n.timers]
         self._services = [s for n in self.nodes for s in n.services]
-        self._ws = _rclpy.WaitSet(len(self._subs), 0, len(self._timers), 0,
-                                  len(self._services), 0, self.context.handle)
+        self._ws = _rclpy.WaitSet(len(self._subs), 0, len(self._timers), 0, 0, 0,
+                                  self.context.handle)
+        self._ws_services = _rclpy.WaitSet(0, 0, 0, 0, len(self._services), 0,
+                                           self.context.handle)
 
-    def _timeout_ns(self, max_wait_s):
-        limit = int(max_wait_s * 1e9)
-        deadlines = [d for d in (getattr(n, 'deadline_ns', lambda: None)()
-                                 for n in self.nodes) if d is not None]
-        if deadlines:
-            limit = min(limit, max(0, min(deadlines) - time.monotonic_ns()))
-        return limit
+    def _deadlines(self):
+        return [d for d in (getattr(n, 'deadline_ns', lambda: None)() for n in self.nodes)
+                if d is not None]
+
+    def _poll(self):
+        """Take what is queued, without waiting; True if anything was."""
+        took = 0
+        for sub in self._subs:
+            took += take_all(sub, self.take_at_once)
+        return took > 0
+
+    def _run_later(self):
+        """The nodes' deferred work; True if there was some."""
+        ran = False
+        for node in self.nodes:
+            later = getattr(node, 'later', None)
+            while later:
+                later.pop(0)()
+                ran = True
+        return ran
 
     def spin_once(self, max_wait_s=MAX_WAIT_S):
-        """Wait for work (at most max_wait_s or until a node's deadline), do it."""
+        """One round (see the class doc): at most max_wait_s or until a deadline."""
         self._refresh()
+        if not (self._poll() or self._run_later()):
+            self._wait(max_wait_s)
+        now = time.monotonic_ns()
+        for node in self.nodes:
+            due = getattr(node, 'deadline_ns', lambda: None)()
+            if due is not None and now >= due:
+                node.on_deadline()
+        if now >= self._services_at:
+            self._serve_all()
+            self._services_at = now + int(SERVICES_S * 1e9)
+
+    def _wait(self, max_wait_s):
         ws = self._ws
         ws.clear_entities()
         for s in self._subs:
             ws.add_subscription(s.handle)
         for t in self._timers:
             ws.add_timer(t.handle)
-        for s in self._services:
-            ws.add_service(s.handle)
-        ws.wait(self._timeout_ns(max_wait_s))
+        timeout = int(max_wait_s * 1e9)
+        deadlines = self._deadlines()
+        if deadlines:
+            timeout = min(timeout, max(0, min(deadlines) - time.monotonic_ns()))
+        ws.wait(timeout)
         for i, sub in enumerate(self._subs):
             if ws.is_ready('subscription', i):
-                self._take(sub)
+                take_all(sub, self.take_at_once)
         for i, tmr in enumerate(self._timers):
             if ws.is_ready('timer', i) and tmr.handle.is_timer_ready():
                 tmr.handle.call_timer()
                 tmr.callback()
+
+    def _serve_all(self):
+        if not self._services:
+            return
+        ws = self._ws_services
+        ws.clear_entities()
+        for s in self._services:
+            ws.add_service(s.handle)
+        ws.wait(0)
         for i, srv in enumerate(self._services):
             if ws.is_ready('service', i):
                 self._serve(srv)
-        now = time.monotonic_ns()
-        for node in self.nodes:
-            due = getattr(node, 'deadline_ns', lambda: None)()
-            if due is not None and now >= due:
-                node.on_deadline()
-
-    @staticmethod
-    def _take(sub, most=TAKE_AT_ONCE):
-        """Take what is queued (at most ``most``: a flood must not hold back a deadline)."""
-        plain = sub._callback_type is Subscription.CallbackType.MessageOnly
-        for _ in range(most):
-            msg_info = sub.handle.take_message(sub.msg_type, sub.raw)
-            if msg_info is None:
-                return
-            if plain:
-                sub.callback(msg_info[0])
-            else:
-                sub.callback(*msg_info)
 
     @staticmethod
     def _serve(srv):
@@ -142,10 +197,14 @@ class Runtime:
         if header is not None:
             srv.send_response(srv.callback(request, srv.srv_type.Response()), header)
 
-    def spin(self, stop):
-        """Until a stop request or the context's shutdown."""
+    def spin(self, stop, batch_s=0.0):
+        """Until a stop request or the context's shutdown; with ``batch_s`` > 0 it takes
+        what came in batches, sleeping that long in between (a reader off the loop's
+        critical path: it must not compete for the CPU on every message)."""
         while not stop.poll() and self.context.ok():
             self.spin_once()
+            if batch_s:
+                time.sleep(batch_s)
 
 
 def run_nodes(factories, args=None, name='node'):
@@ -155,6 +214,7 @@ def run_nodes(factories, args=None, name='node'):
     from rclpy.signals import SignalHandlerOptions
 
     stop = StopRequest()
+    scheduling.apply(name)                 # before rclpy's threads: they inherit it
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
     code = 0
@@ -173,6 +233,7 @@ def run_nodes(factories, args=None, name='node'):
             raise
     finally:
         stop.request(stop.why or 'end')           # the backstop covers the clean-up too
+        left = time.monotonic()
         for node in nodes:
             try:
                 node.close()
@@ -180,6 +241,9 @@ def run_nodes(factories, args=None, name='node'):
                 pass
             node.destroy_node()
         rclpy.try_shutdown()
+        print(f'[{name}] stopped ({stop.why}): loop left {left - stop.at:.3f} s after the '
+              f'request, clean-up {time.monotonic() - left:.3f} s', file=sys.stderr,
+              flush=True)
     return code         # the backstop stays armed until the process has ended
 
 

@@ -165,7 +165,7 @@ def graph_faults(duration=8.0, settle=2.0):
     rows = []
     for label, sc, faults in fault_cases(duration, settle):
         print(f'  faults: {label}', file=sys.stderr, flush=True)
-        m = run_graph(sc, progress=False, faults=faults)
+        m = run_graph(sc, progress=False, faults=faults, layout='processes')
         if m.get('interrupted'):
             break
         ev = (m.get('interruptions') or [{}])[0]

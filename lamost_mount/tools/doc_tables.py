@@ -36,6 +36,8 @@ TOPIC_ROWS = (
     ('clock', 'plant → tools (nodes with use_sim_time)',
      'simulated time t_k = k / rate_hz'),
     ('diagnostics', 'every node', 'rates, counts of refused/late/missed inputs, errors'),
+    ('start', 'launcher → plant (with start_gate)',
+     "the go of a launched run, once the launcher's recorder has matched every writer"),
 )
 
 

@@ -1,6 +1,8 @@
 """A run of the node graph: processes, recorder, supervision, metrics.
 
-:class:`GraphRun` starts the three nodes (or the container) as processes with
+:class:`GraphRun` starts the three nodes as processes - in one of the LAYOUTS:
+three processes, the plant beside a process composing observer and controller
+('servo'), or all in one ('container') - with
 one parameter file, on an isolated ROS_DOMAIN_ID (unless one is given) with
 localhost-only discovery (unless ROS_AUTOMATIC_DISCOVERY_RANGE is set), records
 the evaluation topics in-process, supervises the run (restarts a dead node up
@@ -32,6 +34,7 @@ NODES = ('plant', 'observer', 'controller')
 DISCOVERY_TIMEOUT_S = 30.0
 MAX_RESTARTS = 5
 POLL_S = 0.05
+BATCH_S = 0.05          # the recorder takes what came every BATCH_S
 #: set by SIGINT / SIGTERM (stop_on_signals): the run in progress ends cleanly
 STOP = threading.Event()
 
@@ -58,20 +61,39 @@ def _pdeathsig():
         pass
 
 
+#: the processes of each layout: the same three nodes on the same topics
+LAYOUTS = {'processes': NODES, 'servo': ('plant', 'servo'), 'container': ('container',)}
+#: process -> the nodes it runs in a container
+COMPOSED = {'servo': ('observer', 'controller'), 'container': ()}
+
+
+def default_layout(sc):
+    """servo (plant beside observer + controller) in realtime, three processes in
+    lockstep."""
+    return 'servo' if sc.mode == 'realtime' else 'processes'
+
+
 def node_command(name, params_file, extra=()):
-    """argv starting node ``name`` (or 'container') with the current interpreter."""
-    module = name if name == 'container' else f'{name}_node'
-    return [sys.executable, '-m', f'lamost_mount.ros.{module}', '--ros-args',
-            '--params-file', params_file, *extra]
+    """argv starting process ``name`` (a node, 'servo' or 'container') with the
+    current interpreter."""
+    if name in COMPOSED:
+        module = ['lamost_mount.ros.container', *COMPOSED[name]]
+    else:
+        module = [f'lamost_mount.ros.{name}_node']
+    return [sys.executable, '-m', *module, '--ros-args', '--params-file', params_file,
+            *extra]
 
 
 class Graph:
     """The node processes of a run and their shutdown."""
 
-    def __init__(self, params_file, env, log_dir, names=NODES, extra=(), prefix=None):
+    def __init__(self, params_file, env, log_dir, names=NODES, extra=(), prefix=None,
+                 env_of=None):
         self.procs = {}
         self.logs = {}
         self._spec = (params_file, env, tuple(extra))
+        #: {process or '*': {variable: value}}: extra environment (scheduling)
+        self.env_of = dict(env_of or {})
         #: {node: argv prefix}, e.g. ['ip', 'netns', 'exec', 'A'] (multi-host test)
         self.prefix = dict(prefix or {})
         for name in names:
@@ -80,7 +102,8 @@ class Graph:
 
     def _start(self, name):
         params_file, env, extra = self._spec
-        env = dict(env, **{PARENT_ENV: str(os.getpid())})
+        env = dict(env, **self.env_of.get('*', {}), **self.env_of.get(name, {}),
+                   **{PARENT_ENV: str(os.getpid())})
         self.procs[name] = subprocess.Popen(
             [*self.prefix.get(name, ()), *node_command(name, params_file, extra)], env=env,
             stdout=self.logs[name], stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
@@ -157,13 +180,15 @@ class Recording:
         self.node = RecorderNode(rate_hz, record=record, context=self.context)
         self._stop = StopRequest(handle_signals=False)
         self._stop.parent = None
-        runtime = Runtime([self.node], self.context)
+        # in batches: the publishers keep the last 1000 samples, the recorder takes
+        # them every BATCH_S off the servo loop's critical path
+        runtime = Runtime([self.node], self.context, take_at_once=2000)
         self.thread = threading.Thread(target=self._spin, args=(runtime,), daemon=True)
         self.thread.start()
 
     def _spin(self, runtime):
         try:
-            runtime.spin(self._stop)
+            runtime.spin(self._stop, batch_s=BATCH_S)
         except Exception:  # noqa: BLE001 - ends with the context at shutdown
             if self.context.ok() and not self._stop.requested:
                 raise
@@ -185,15 +210,20 @@ class GraphRun:
     to start a node elsewhere (another network namespace in the multi-host test)."""
 
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
-                 container=False, record=None, plot=None, faults=(), respawn=True,
-                 monitor=None, node_prefix=None):
+                 layout=None, container=False, record=None, plot=None, faults=(),
+                 respawn=True, monitor=None, node_prefix=None, scheduling=None):
+        self.layout = 'container' if container else (layout or default_layout(sc))
+        if self.layout not in LAYOUTS:
+            raise ValueError(f'layout must be one of {", ".join(LAYOUTS)}, got {layout!r}')
+        self.processes = LAYOUTS[self.layout]
         for n, _ in faults:
-            if n not in NODES or container:
-                raise ValueError(f'fault: unknown node {n!r} (one of {", ".join(NODES)}; '
-                                 'not with the container)')
-        self.sc, self.progress, self.container = sc, progress, container
+            if n not in self.processes:
+                raise ValueError(f'fault: unknown process {n!r} (in the {self.layout} '
+                                 f'layout one of {", ".join(self.processes)})')
+        self.sc, self.progress = sc, progress
         self.record, self.plot, self.monitor = record, plot, monitor
-        self.respawn = respawn and not container
+        self.scheduling = scheduling or {}       # {process or '*': {env var: value}}
+        self.respawn = respawn and self.layout != 'container'
         self.node_prefix = node_prefix
         self.domain = pick_domain_id(domain_id)
         self.n_steps = int(round(sc.duration_s * sc.rate_hz))
@@ -204,7 +234,7 @@ class GraphRun:
         self.checkpoint = os.path.join(self.log_dir, 'plant.ckpt')
         self.pending_faults = sorted(((float(t), n) for n, t in faults), reverse=True)
         self.events = []                 # interruptions.Interruption, filled while running
-        self.restarts = dict.fromkeys(NODES, 0)
+        self.restarts = dict.fromkeys(self.processes, 0)
         self.failure = None
         self.interrupted = False
         self.graph = self.recording = None
@@ -225,7 +255,9 @@ class GraphRun:
             if os.path.exists(stale):
                 os.unlink(stale)
         path = os.path.join(self.log_dir, 'params.yaml')
-        sc = self.sc.replace(checkpoint_file=self.checkpoint) if self.respawn else self.sc
+        sc = self.sc.replace(start_gate=True)      # go when the recorder is matched
+        if self.respawn:
+            sc = sc.replace(checkpoint_file=self.checkpoint)
         with open(path, 'w', encoding='utf-8') as fh:
             fh.write(to_param_file(sc, with_comments=False))
         return path
@@ -236,14 +268,27 @@ class GraphRun:
         params = self._params_file()
         self.recording = Recording(self.sc.rate_hz, self.record is not None)
         self.wall0 = time.monotonic()
-        self.graph = Graph(params, env, self.log_dir,
-                           names=('container',) if self.container else NODES,
-                           prefix=self.node_prefix)
+        self.graph = Graph(params, env, self.log_dir, names=self.processes,
+                           prefix=self.node_prefix, env_of=self.scheduling)
         self._wait_for_graph()
+        self._wait_for_writers()
+        self.recording.node.open_gate()          # the plant may start
         self.marks['discovery_s'] = self.wall()
 
     def wall(self):
         return time.monotonic() - self.wall0
+
+    def _wait_for_writers(self):
+        """The recorder has matched every writer it records before the plant starts
+        (the plant's start gate): a run loses no sample to a reader that matched late.
+        At most DISCOVERY_TIMEOUT_S."""
+        end = time.monotonic() + DISCOVERY_TIMEOUT_S
+        while time.monotonic() < end and not STOP.is_set():
+            if self.recording.node.writers_matched():
+                return
+            if self.graph.dead():
+                raise GraphError(f'node exited during discovery: {self.graph.dead()}')
+            time.sleep(POLL_S)
 
     def _wait_for_graph(self):
         end = time.monotonic() + DISCOVERY_TIMEOUT_S

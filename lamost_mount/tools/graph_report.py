@@ -94,6 +94,8 @@ def _counters(status):
     plant = status['plant']
     out['rejected_commands'] = plant.integer('rejected_nonfinite') + plant.integer(
         'rejected_future')
+    out['scheduling'] = {node: {'sched': st.get('sched', 'other'), 'cpus': st.get('cpus', 'all')}
+                         for node, st in status.items()}
     out['hop_latency_us'] = {
         hop: {q: float(status[node][f'hop_{hop}_{q}_us']) for q in ('median', 'p99', 'max')
               if f'hop_{hop}_{q}_us' in status[node]} for hop, node in HOPS.items()}
@@ -108,7 +110,7 @@ def _run_fields(run, status):
         'discovery_s': run.marks.get('discovery_s', float('nan')),
         'domain_id': run.domain, 'exit_codes': run.exit_codes,
         'interrupted': run.interrupted, 'delay_compensation': sc.delay_compensation,
-        'processes': 'container' if run.container else 'separate',
+        'layout': run.layout,
         'cpu_percent': {n: 100.0 * c / wall for n, c in run.cpu.items()} if wall else {},
         'restarts': {n: c for n, c in run.restarts.items() if c},
     }

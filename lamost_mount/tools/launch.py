@@ -12,7 +12,8 @@ import sys
 
 from ..core.config import ConfigError
 from .cli import references, scenario_from_args, scenario_parser, write_json
-from .graph import NODES, STOP, run_graph, stop_on_signals
+from ..ros.scheduling import CPUS_ENV, SCHED_ENV
+from .graph import LAYOUTS, NODES, STOP, run_graph, stop_on_signals
 
 
 def format_graph_summary(m):
@@ -46,14 +47,35 @@ def build_parser():
                     help='record every topic to MCAP (ROS 2 encoding); with --reference '
                          "both, '-sine'/'-slope' is inserted before the suffix")
     ap.add_argument('--fault', action='append', default=[], metavar='NODE@T',
-                    help='kill NODE (plant, observer, controller) with SIGKILL when the '
-                         'simulation reaches T s; repeatable')
+                    help='kill NODE (plant, observer, controller; the processes layout) '
+                         'with SIGKILL when the simulation reaches T s; repeatable')
     ap.add_argument('--no-respawn', action='store_true',
                     help='end the run when a node dies (default: restart it and report '
                          'the interruption)')
-    ap.add_argument('--container', action='store_true',
-                    help='the three nodes in one process (composition), one runner')
+    ap.add_argument('--layout', choices=tuple(LAYOUTS),
+                    help="processes: one per node; servo: the plant beside observer + "
+                         "controller in one process (default in realtime); container: all "
+                         'in one (default in lockstep: processes)')
+    ap.add_argument('--container', action='store_true', help='the same as --layout container')
+    ap.add_argument('--sched', metavar='fifo[:PRIO]',
+                    help='run the nodes with SCHED_FIFO (warned and ignored where refused)')
+    ap.add_argument('--cpus', action='append', default=[], metavar='PROCESS=CPUS',
+                    help="pin a process (plant, servo, observer, controller, container, or "
+                         "'*') to CPUs, e.g. plant=0 servo=1; repeatable")
     return ap
+
+
+def parse_scheduling(args):
+    """{process or '*': {environment}} for the node processes (ros/scheduling.py)."""
+    out = {}
+    if args.sched:
+        out['*'] = {SCHED_ENV: args.sched}
+    for item in args.cpus:
+        name, sep, cpus = item.partition('=')
+        if not sep or not cpus.replace(',', '').isdigit():
+            raise ConfigError(f'--cpus expects PROCESS=CPUS (e.g. plant=0), got {item!r}')
+        out.setdefault(name, {})[CPUS_ENV] = cpus
+    return out
 
 
 def parse_faults(items):
@@ -85,6 +107,7 @@ def main(argv=None):
     try:
         sc = scenario_from_args(args)
         faults = parse_faults(args.fault)
+        scheduling = parse_scheduling(args)
     except ConfigError as exc:
         print(f'lamost-mount-launch: {exc}', file=sys.stderr)
         return 2
@@ -92,10 +115,15 @@ def main(argv=None):
     refs = references(args, sc)
     results = []
     for ref in refs:
-        m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
-                      progress=not args.quiet, container=args.container,
-                      record=record_path(args.record, ref, refs), plot=args.plot,
-                      faults=faults, respawn=not args.no_respawn)
+        try:
+            m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
+                          progress=not args.quiet, layout=args.layout,
+                          container=args.container,
+                          record=record_path(args.record, ref, refs), plot=args.plot,
+                          faults=faults, respawn=not args.no_respawn, scheduling=scheduling)
+        except ValueError as exc:            # a fault for a process this layout lacks
+            print(f'lamost-mount-launch: {exc}', file=sys.stderr)
+            return 2
         print(format_graph_summary(m), flush=True)
         results.append(m)
         if 'failure' in m or m.get('interrupted') or STOP.is_set():

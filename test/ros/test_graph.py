@@ -65,12 +65,14 @@ def test_topics_exist_with_types_and_the_realtime_schedule(tmp_path, domain, pro
     clock = SampleClock(sc.rate_hz)
     graph = start_graph(tmp_path, domain, sc)
     try:
-        names = set(TOPICS.values())
+        # every documented topic (/mount/start exists only with the launcher's gate)
+        names = {t for k, t in TOPICS.items() if k != 'start'}
         probe.wait_for(lambda: names <= {t for t, *_ in list_topics(probe.node, True)},
                        20.0, 'every documented topic')
         listed = {t: types for t, types, _, _ in list_topics(probe.node, True)}
         for key, name in TOPICS.items():
-            assert listed[name] == [TOPIC_TYPES[key]], name
+            if key != 'start':
+                assert listed[name] == [TOPIC_TYPES[key]], name
         got = []
         probe.node.create_subscription(
             JointState, TOPICS['encoder'],
@@ -96,7 +98,7 @@ def test_topics_exist_with_types_and_the_realtime_schedule(tmp_path, domain, pro
                              capture_output=True, text=True, timeout=90)
         assert cli.returncode == 0, cli.stderr
         shown = {t['name']: t for t in json.loads(cli.stdout)}
-        assert set(TOPICS.values()) <= set(shown), sorted(shown)
+        assert names <= set(shown), sorted(shown)
         assert shown[TOPICS['encoder']]['types'] == [TOPIC_TYPES['encoder']]
         assert shown[TOPICS['encoder']]['hz']['window'] > 10
     finally:
@@ -268,12 +270,52 @@ def test_nodes_are_console_scripts_on_path():
         assert os.access(os.path.join(bindir, exe), os.X_OK), exe
 
 
-def test_container_mode_reproduces_offline(domain):
+@pytest.mark.parametrize('layout,processes', [('servo', ('plant', 'servo')),
+                                              ('container', ('container',))])
+def test_every_layout_is_the_same_graph_and_reproduces_offline(domain, probe, layout,
+                                                              processes):
+    """The layouts only group the nodes into processes: the same three nodes on the
+    same topics (as topic inspection sees them), the same result bit for bit."""
     sc = Scenario(duration_s=2.0, settle_s=1.0)
-    m = run_graph(sc, domain_id=domain, progress=False, container=True)
+    seen = {'nodes': set(), 'topics': set()}
+
+    def look(graph, rec):
+        seen['nodes'] |= set(rec.get_node_names())
+        seen['topics'] |= {t for t, _ in rec.get_topic_names_and_types()}
+    m = run_graph(sc, domain_id=domain, progress=False, layout=layout, monitor=look)
     off, _ = simulate(sc)
-    assert m['processes'] == 'container' and m['exit_codes'] == {'container': 0}
+    assert m['layout'] == layout and m['exit_codes'] == dict.fromkeys(processes, 0)
+    assert {'plant', 'observer', 'controller'} <= seen['nodes']
+    assert {t for k, t in TOPICS.items() if k != 'diagnostics'} <= seen['topics']
+    for key in ('position_error_rms_arcsec', 'disturbance_estimate_nrmse', 'voltage_rms'):
+        assert m[key] == off[key], key
+    assert_no_node_left(domain)
+
+
+def test_compensation_over_two_samples_in_the_graph_reproduces_offline(domain):
+    """delay_compensation_steps = 2 with two samples of command delay: the observer
+    predicts over the voltages already sent, the graph equals the offline loop."""
+    sc = Scenario(duration_s=2.0, settle_s=1.0, command_delay_steps=2,
+                  delay_compensation=True, delay_compensation_steps=2)
+    m = run_graph(sc, domain_id=domain, progress=False)
+    off, _ = simulate(sc)
+    assert 'failure' not in m, m
     assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
+    assert_no_node_left(domain)
+
+
+def test_scheduling_is_applied_and_reported(domain):
+    """--sched / --cpus reach the node processes, which report what they run with (a
+    refusal would be warned about and reported as 'other' / 'all')."""
+    from lamost_mount.ros.scheduling import CPUS_ENV, SCHED_ENV
+    sc = Scenario(duration_s=1.0, settle_s=0.5)
+    m = run_graph(sc, domain_id=domain, progress=False, scheduling={
+        '*': {SCHED_ENV: 'fifo:5'}, 'plant': {CPUS_ENV: '0'}})
+    assert 'failure' not in m, m
+    granted = os.geteuid() == 0
+    assert m['scheduling']['plant'] == {'sched': 'fifo:5' if granted else 'other',
+                                        'cpus': '0'}
+    assert m['scheduling']['observer']['cpus'] == 'all'
     assert_no_node_left(domain)
 
 

@@ -23,8 +23,9 @@ def test_mcap_has_every_topic_with_counts_and_values(tmp_path, domain):
     with open(path, 'rb') as fh:
         summary = make_reader(fh).get_summary()
     channels = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}
-    assert set(channels) == set(TOPICS.values())
-    for key, topic in TOPICS.items():
+    recorded = {k: t for k, t in TOPICS.items() if k != 'start'}   # the launcher's own go
+    assert set(channels) == set(recorded.values())
+    for key, topic in recorded.items():
         assert channels[topic].name == TOPIC_TYPES[key]
         assert channels[topic].encoding == 'ros2msg'
     per_topic = {}

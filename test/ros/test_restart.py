@@ -110,7 +110,8 @@ def test_realtime_controller_restart_safe_state_then_drive_again(domain):
     recovers depends on the machine's load: a benchmark figure, lamost-mount-bench.)"""
     sc = Scenario(mode='realtime', rate_hz=250.0, delay_compensation=True,
                   duration_s=12.0, settle_s=2.0, command_timeout_periods=5)
-    m = run_graph(sc, domain_id=domain, progress=False, faults=[('controller', 5.0)])
+    m = run_graph(sc, domain_id=domain, progress=False, faults=[('controller', 5.0)],
+                  layout='processes')
     assert_realtime_accounting(m, sc)
     assert m['restarts'] == {'controller': 1}
     assert m['safe_state_entries'] >= 1 and m['safe_state_exits'] >= 1, m

@@ -118,13 +118,14 @@ def wait_for_nodes(probe, domain, count=3):
     probe.spin_for(1.0)
 
 
-@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
-def test_a_killed_launcher_takes_its_nodes_with_it(domain, probe, mode):
+@pytest.mark.parametrize('mode,layout,processes', [('lockstep', 'processes', 3),
+                                                    ('realtime', 'servo', 2)])
+def test_a_killed_launcher_takes_its_nodes_with_it(domain, probe, mode, layout, processes):
     """SIGKILL leaves no handler to run: the nodes see their parent gone (parent-death
     signal, and the parent pid they were given) and end within 2 s."""
-    p = launcher(domain, '--mode', mode, '--rate', '250')
+    p = launcher(domain, '--mode', mode, '--rate', '250', '--layout', layout)
     try:
-        wait_for_nodes(probe, domain)
+        wait_for_nodes(probe, domain, processes)
         pids = node_processes(domain)
         p.kill()
         p.wait(timeout=10)

@@ -23,7 +23,7 @@ def run_estimation(sc, voltages_first, n=300):
         outs += est.encoder(k, s.position, s.velocity)
         if not voltages_first and applied:
             outs += est.voltage(k - 1, applied[-1])
-        applied.append(drive.apply(3.0 * math.sin(0.05 * k)))
+        applied.append(drive.apply(3.0 * math.sin(0.05 * k))[1])
     return [(o.idx, tuple(o.estimate)) for o in outs]
 
 
@@ -119,3 +119,23 @@ def test_offline_loop_refuses_compensation_without_one_sample_of_delay():
 def test_offline_loop_runs_the_paths_and_scores():
     m, tr = simulate(Scenario(duration_s=2.0, settle_s=1.0))
     assert m['position_error_rms_arcsec'] < 0.01 and len(tr['t']) == 2000
+
+
+def test_compensation_over_two_samples_recovers_most_of_the_delay():
+    """Two samples of command delay cost accuracy; the prediction over the two
+    voltages already sent recovers most of it (offline)."""
+    base = dict(duration_s=4.0, settle_s=2.0, command_delay_steps=2)
+    late, _ = simulate(Scenario(**base))
+    comp, _ = simulate(Scenario(**base, delay_compensation=True, delay_compensation_steps=2))
+    nominal, _ = simulate(Scenario(duration_s=4.0, settle_s=2.0))
+    assert comp['position_error_rms_arcsec'] < 0.5 * late['position_error_rms_arcsec']
+    assert comp['position_error_rms_arcsec'] < 2.5 * nominal['position_error_rms_arcsec']
+
+
+def test_one_step_compensation_is_the_one_step_lookahead():
+    """D = 1 is the one-step prediction (lookahead) bit for bit."""
+    a, _ = simulate(Scenario(duration_s=1.0, settle_s=0.5, command_delay_steps=1,
+                             delay_compensation=True))
+    b, _ = simulate(Scenario(duration_s=1.0, settle_s=0.5, command_delay_steps=1,
+                             delay_compensation=True, delay_compensation_steps=1))
+    assert a['position_error_rms_arcsec'] == b['position_error_rms_arcsec']

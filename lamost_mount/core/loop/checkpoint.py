@@ -48,9 +48,14 @@ def load_checkpoint(fh):
     return st
 
 
-def save_checkpoint(path, state):
-    """Write ``state`` to ``path`` atomically (a reader sees a whole file)."""
+def snapshot(state):
+    """The bytes of a checkpoint of ``state``, taken now (the live objects go on)."""
+    return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def save_checkpoint(path, data):
+    """Write a snapshot to ``path`` atomically (a reader sees a whole file)."""
     tmp = f'{path}.tmp'
     with open(tmp, 'wb') as fh:
-        pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        fh.write(data)
     os.replace(tmp, path)

@@ -52,7 +52,7 @@ class ControlPath:
         self.measured = sc.position_source == 'measured'
         self.levant = (LevantDifferentiator.from_scenario(sc) if self.source == 'levant'
                        else None)
-        self.lead = 1 if sc.delay_compensation else 0     # command stamp = sample + lead
+        self.lead = sc.lead                      # command stamp = sample + lead
         self.watch = ObserverWatch(sc.observer_timeout_periods, sc.observer_recovery_periods,
                                    lockstep=self.timing == 'lockstep',
                                    ts=sc.ts if self.timing == 'realtime' else None)

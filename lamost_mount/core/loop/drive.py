@@ -6,9 +6,10 @@ scoring), takes the command that answers it and applies a voltage over
 [t_k, t_k+1):
 
 * ``lockstep`` (and the offline simulator): the command answering sample k (or
-  none: lost, never sent) goes into the command line; what arrives from it
-  after ``command_delay_steps`` + the injected delay is held by the drive
-  (zero-order hold), slew-limited and applied; then the plant steps to k+1;
+  none: lost, never sent) acts over [t_k+D, t_k+D+1), D = ``command_delay_steps``
+  + the injected delay: the drive holds the newest command that arrived (zero-order
+  hold), clamps and slew-limits it, and knows that voltage from now on (the
+  observer's prediction uses it); then the plant steps to k+1;
 * ``realtime``: commands arrive any time (:meth:`DrivePath.offer`); at each tick
   the drive applies the newest valid one, or 0 V - its safe state - when there
   was none for ``command_timeout_periods`` samples (:meth:`DrivePath.tick`).
@@ -18,7 +19,7 @@ Every command is checked first: non-finite or absurd (beyond
 the rest clamped to +-voltage_limit (MountPlant.limit). Counters are in
 ``stats`` (the plant node reports them on /diagnostics).
 """
-from collections import namedtuple
+from collections import deque, namedtuple
 import math
 
 from ..physics.encoder import Encoder
@@ -44,13 +45,15 @@ class DrivePath:
         self.n_steps = int(round(sc.duration_s * sc.rate_hz))
         self.realtime = (timing or sc.mode) == 'realtime'
         self.k = 0
-        # the command line: command_delay_steps + the injected delay in samples (0 V
-        # before the start) and the injected losses (lockstep); realtime holds a
-        # command for the injected delay on the clock instead
+        # the command path: a command answering sample k acts over [t_k+D, t_k+D+1),
+        # D = command_delay_steps + the injected delay in samples, and may be lost
+        # (the injected losses); realtime holds a command for the injected delay on
+        # the clock instead. planned: the voltages over [t_k, t_k+D) already known
+        # (0 V before the start)
         self.link = LossyLink.from_scenario(sc, 'command')
         self.n_delay = len(self.link.line)
         self.u_hold = 0.0                    # newest command that arrived
-        self.u_next = 0.0                    # applied over [t_k, t_k+1), known early
+        self.planned = deque([0.0] * self.n_delay)
         self.delayed = HeldQueue(sc.command_extra_delay_s)
         self.latest = None                   # realtime: (sample answered, volts)
         self.published = -1                  # realtime: newest sample out
@@ -80,41 +83,33 @@ class DrivePath:
         return None
 
     # ------------------------------------------------------------------ lockstep
-    def line_voltage(self):
-        """With a command line (delay): what arrives now is applied over [t_k, t_k+1),
-        known before the command answering k; returns it (None without a line)."""
-        if self.n_delay == 0:
-            return None
-        v = self.link.line.popleft()
-        if v is not None:
-            self.u_hold = v
-        self.u_next = self.plant.limit(self.u_hold, self.ts)
-        return self.u_next
+    def known_voltages(self):
+        """(sample j, volts) of every voltage over [t_j, t_j+1), j >= k, known before
+        the command answering k: those of the command line."""
+        return list(enumerate(self.planned, start=self.k))
 
     def next_voltage(self):
         """The voltage over [t_k, t_k+1) as far as it is known before the command
         answering k (the observer's one-step prediction needs it)."""
-        return self.u_next if self.n_delay else self.plant.u
+        return self.planned[0] if self.n_delay else self.plant.u
 
     def apply(self, u, sent=True):
         """The command u [V] answering sample k (None: none; ``sent``: it was sent,
         so the injected loss is drawn); step to k+1.
 
-        Returns the voltage applied over [t_k, t_k+1) when it is known only now
-        (no command line), else None (line_voltage gave it)."""
+        Returns (j, volts): the voltage over [t_j, t_j+1) that became known now,
+        j = k + D (the drive holds the newest command that arrived, then clamps and
+        slew-limits it after the voltage before it)."""
         if sent and self.link.lost():
             u = None
-        applied_now = None
-        if self.n_delay > 0:
-            self.link.line.append(u)
-            u_apply = self.u_next
-        else:
-            if u is not None:
-                self.u_hold = u
-            u_apply = applied_now = self.plant.limit(self.u_hold, self.ts)
-        self.plant.advance(u_apply, self.ts)
+        if u is not None:
+            self.u_hold = u
+        before = self.planned[-1] if self.n_delay else self.plant.u
+        known = self.plant.limit_from(self.u_hold, before, self.ts)
+        self.planned.append(known)
+        self.plant.advance(self.planned.popleft(), self.ts)
         self.k += 1
-        return applied_now
+        return self.k - 1 + self.n_delay, known
 
     # ------------------------------------------------------------------ realtime
     def offer(self, idx, u):
@@ -184,7 +179,7 @@ class DrivePath:
                                          if self.realtime else 0)
 
     # ------------------------------------------------------------------ restart
-    STATE = ('k', 'plant', 'encoder', 'link', 'u_hold', 'u_next', 'stats', 'latest',
+    STATE = ('k', 'plant', 'encoder', 'link', 'u_hold', 'planned', 'stats', 'latest',
              'answered', 'first_command_tick')
 
     def state(self):
@@ -215,9 +210,7 @@ class DrivePath:
                 self.published = j
                 u, _ = self.voltage()
                 self.advance(u)
-                yield j, s.truth, u
+                yield j, s.truth, j, u
                 continue
-            line = self.line_voltage()
-            now = self.apply(history.get(j))
-            yield j, s.truth, line if line is not None else now
+            yield (j, s.truth, *self.apply(history.get(j)))
         self.published = self.k - 1

@@ -5,7 +5,10 @@ observer node alike. It takes encoder samples and the voltages the drive
 applied, in any order, and for each encoder sample k runs ``predict(u_k-1)``
 then ``correct(y_k)`` - so every sample gives the same estimate whatever the
 message timing - and returns the estimate to publish: the filtered one at t_k,
-or with ``delay_compensation`` the one-step prediction for t_k+1.
+or with ``delay_compensation`` the prediction D samples ahead, for t_k+D, over
+the voltages applied or sent for [t_k, t_k+D). :meth:`EstimationPath.settle`
+does the next prediction as soon as its voltage is known, off the critical
+path.
 
 * lockstep (and offline): a sample waits until every voltage it needs is there;
   a voltage that can no longer come (the drive's ordered stream is past it: the
@@ -45,11 +48,12 @@ class EstimationPath:
         self.sc = sc
         self.obs = AdaptiveObserver.from_scenario(sc)
         self.realtime = (timing or sc.mode) == 'realtime'
-        self.comp = sc.delay_compensation
+        self.lead = sc.lead              # prediction horizon D with delay compensation
         self.applied = {}                # sample j -> voltage over [t_j, t_j+1)
         self.last_u = 0.0
         self.pending = {}                # encoder samples waiting for a voltage
         self.last_idx = None             # newest sample processed
+        self.predicted = None            # the sample the observer's prior is for
         self.cache = None                # the last output (re-sent samples)
         self.run_n = 0                   # estimates since the estimate (re)started
         self.plant_max = None            # newest voltage from the drive's own stream
@@ -79,8 +83,9 @@ class EstimationPath:
             self.plant_max = idx
         known = self.applied.get(idx)
         if known is not None:
-            if from_drive and known != u:
-                self.stats['voltage_mismatch'] += 1
+            if from_drive and known != u:        # the drive's word wins (realtime: a late
+                self.stats['voltage_mismatch'] += 1   # command left an older one applied)
+                self.applied[idx] = u
             return []
         self.applied[idx] = u
         if len(self.applied) > KEEP + self.d_enc and self.last_idx is not None:
@@ -139,10 +144,21 @@ class EstimationPath:
         """No measurement comes any more (an offline outage): the estimate at the
         newest prediction the known voltages give (for the traces only)."""
         if self.last_idx is not None:
-            while self.last_idx in self.applied:
-                self.obs.predict(self.applied[self.last_idx])
-                self.last_idx += 1
+            while self.predicted in self.applied:
+                self.obs.predict(self.applied[self.predicted])
+                self.predicted += 1
         return self.obs.coast()
+
+    def settle(self):
+        """After the outputs are out: the prediction to the next sample once its
+        voltage is known - work of the next sample that need not wait for it."""
+        if self.link.active or self.last_idx is None or self.predicted != self.last_idx:
+            return
+        u = self.applied.get(self.last_idx)
+        if u is not None:
+            self.last_u = u
+            self.obs.predict(u)
+            self.predicted += 1
 
     # ------------------------------------------------------------------ estimation
     def _known(self, idx):
@@ -160,7 +176,7 @@ class EstimationPath:
             idx = min(self.pending)
             first = idx if self.last_idx is None else self.last_idx
             if not self.realtime:                   # lockstep: wait for every voltage
-                missing = [j for j in range(first, idx + 1 if self.comp else idx)
+                missing = [j for j in range(first, idx + self.lead)
                            if j not in self.applied]
                 if missing and self._lost_voltage(missing[0]):
                     continue                        # resynchronised: start again
@@ -172,19 +188,27 @@ class EstimationPath:
     def _estimate(self, idx, first):
         if idx - first > 1:
             self.stats['gaps'] += 1
-        u_now = self.applied.get(idx) if self.comp else None
+        ahead = [self.applied.get(j) for j in range(idx, idx + self.lead)]
         pos, vel = self.pending.pop(idx)
         if self.last_idx is not None:
-            for j in range(self.last_idx, idx):
+            for j in range(self.predicted, idx):
                 self.last_u = u = self._known(j)
                 self.obs.predict(u)
         est = filtered = self.obs.correct(pos, vel)
-        out_idx = idx
-        if self.comp:
-            est = self.obs.lookahead(self._known(idx) if u_now is None else u_now)
-            out_idx = idx + 1
-        self.last_idx = idx
-        return self._emit(out_idx, est, filtered)
+        if self.lead:
+            est = self._predicted(idx, ahead)
+        self.last_idx = self.predicted = idx
+        return self._emit(idx + self.lead, est, filtered)
+
+    def _predicted(self, idx, ahead):
+        """The estimate lead samples after idx over the voltages [t_idx, t_idx+lead):
+        applied or sent; realtime holds the newest known one for any still missing."""
+        if ahead[0] is None:
+            ahead[0] = self._known(idx)
+        for i in range(1, len(ahead)):
+            if ahead[i] is None:
+                ahead[i] = self.applied.get(idx + i, ahead[i - 1])
+        return self.obs.lookahead(ahead[0]) if len(ahead) == 1 else self.obs.forecast(ahead)
 
     def _emit(self, idx, est, filtered):
         self.stats['samples'] += 1
@@ -201,7 +225,7 @@ class EstimationPath:
         newest = max(self.pending)
         self.pending = {newest: self.pending[newest]}
         self.obs.reset()
-        self.last_idx = None
+        self.last_idx = self.predicted = None
         self.link_k = self.start = None
         self.run_n = 0
         self.stats['resyncs'] += 1

@@ -10,8 +10,9 @@ zero-order hold on the voltage, no computation delay. Each sample k:
        gets the applied voltage for its next prediction
 
 With command_delay_steps = D the command of step 3 is applied D samples later
-(D = 1 is what the realtime graph has); delay_compensation then makes step 3
-aim at the observer's one-step prediction and k(t_k+1).
+(D = 1 at least is what the realtime graph has); delay_compensation (with
+delay_compensation_steps = D) then makes step 3 aim at the observer's prediction
+D samples ahead and k(t_k+D).
 
 The ROS nodes run the same three path objects behind DDS (lamost_mount/ros): a
 lockstep graph gives this loop's results bit for bit.
@@ -39,18 +40,19 @@ class ServoLoop:
     with a given object (same interface)."""
 
     def __init__(self, sc, reference=None, controller=None, reference_obj=None):
-        if sc.delay_compensation and sc.command_delay_steps != 1:
-            raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = 1 "
-                              'in the offline simulator (it predicts one sample ahead)')
+        if sc.delay_compensation and sc.command_delay_steps != sc.delay_compensation_steps:
+            raise ConfigError("parameter 'delay_compensation' needs command_delay_steps = "
+                              'delay_compensation_steps in the offline simulator (it predicts '
+                              'that many samples ahead)')
         self.sc = sc
         self.ts = sc.ts
         ref = reference_obj if reference_obj is not None else make_reference(sc, reference)
         self.drive = DrivePath(sc, 'sampled')
-        self.estimation = EstimationPath(sc, 'sampled')
         self.control = ControlPath(sc, 'sampled', controller, ref)
         # observer outage (offline fault): no estimates in [n0, n1), fresh after
         n0 = int(round(sc.observer_outage_start_s * sc.rate_hz))
         self.outage = (n0, n0 + int(round(sc.observer_outage_s * sc.rate_hz)))
+        self._new_estimation()
 
     @property
     def plant(self):
@@ -64,16 +66,24 @@ class ServoLoop:
         n0, n1 = self.outage
         return n0 <= k < n1
 
-    def _voltage(self, k, u):
-        """The drive's applied voltage of sample k reaches the estimation path."""
-        if u is not None and not self._out(k):
-            self.estimation.voltage(k, u)
+    def _new_estimation(self):
+        """A fresh estimation path, with the voltages the drive knows already."""
+        self.estimation = EstimationPath(self.sc, 'sampled')
+        for j, u in self.drive.known_voltages():
+            self.estimation.voltage(j, u)
+
+    def _voltage(self, k, j, u):
+        """At sample k the drive's voltage over [t_j, t_j+1) became known: it reaches
+        the estimation path (not the lost observer's during an outage)."""
+        n0, n1 = self.outage
+        if not n0 <= k < n1 - 1:
+            self.estimation.voltage(j, u)
 
     def _estimate(self, s):
         """The estimation path's output for sample k, or None during an outage."""
         if self._out(s.k):
             if s.k == self.outage[1] - 1:          # restarted fresh after the outage
-                self.estimation = EstimationPath(self.sc, 'sampled')
+                self._new_estimation()
             return None
         outs = self.estimation.encoder(s.k, s.position, s.velocity)
         return outs[-1] if outs else None
@@ -94,11 +104,10 @@ class ServoLoop:
     def step(self):
         """One sample; returns (truth, measurement, estimate, ref, applied u)."""
         k = self.drive.k
-        self._voltage(k, self.drive.line_voltage())
         s = self.drive.measure()
         out = self._estimate(s)
         u_cmd = self._command(s, out)
-        self._voltage(k, self.drive.apply(u_cmd, sent=u_cmd is not None))
+        self._voltage(k, *self.drive.apply(u_cmd, sent=u_cmd is not None))
         est = out.filtered if out is not None else self.estimation.holdover()
         ref = self.control.ref.derivatives(k * self.ts)
         return s.truth, (s.position, s.velocity), est, ref, self.plant.u

@@ -152,11 +152,16 @@ class MountPlant:
     def limit(self, u, dt):
         """The voltage the drive applies over the next dt [s] for command u [V]:
         clamped, then slew-limited from the voltage applied last (what step
-        applies; no state change - the nodes publish it before they step)."""
+        applies; no state change)."""
+        return self.limit_from(u, self.u, dt)
+
+    def limit_from(self, u, before, dt):
+        """The voltage applied over dt [s] for command u [V] after ``before`` [V]:
+        clamped, then slew-limited from it (no state change)."""
         u = self.clamp(u)
         if self.rate_limit > 0:
             du = self.rate_limit * dt
-            u = min(self.u + du, max(self.u - du, u))
+            u = min(before + du, max(before - du, u))
         return u
 
     def step(self, u, dt):

@@ -1,0 +1,42 @@
+"""Optional real-time scheduling of a node process: CPU affinity and SCHED_FIFO.
+
+The launcher asks for them in the environment (``--sched fifo:PRIO``,
+``--cpus NODE=CPUS``): LAMOST_MOUNT_SCHED (e.g. 'fifo:10') and LAMOST_MOUNT_CPUS
+(e.g. '1' or '0,1'). :func:`apply` sets them for the process before rclpy
+starts its threads (which then inherit them); what the kernel refused is warned
+about and the node runs on. :data:`APPLIED` is what the node reports on
+/diagnostics.
+"""
+import os
+import sys
+
+SCHED_ENV = 'LAMOST_MOUNT_SCHED'
+CPUS_ENV = 'LAMOST_MOUNT_CPUS'
+#: what this process runs with, for /diagnostics
+APPLIED = {'sched': 'other', 'cpus': 'all'}
+
+
+def _warn(name, msg):
+    print(f'[{name}] warning: {msg}; running on without it', file=sys.stderr, flush=True)
+
+
+def apply(name, env=os.environ):
+    """Set the scheduling the environment asks for; returns APPLIED."""
+    cpus = env.get(CPUS_ENV, '')
+    if cpus:
+        try:
+            os.sched_setaffinity(0, {int(c) for c in cpus.split(',')})
+            APPLIED['cpus'] = cpus
+        except (OSError, ValueError) as exc:
+            _warn(name, f'CPU affinity {cpus!r} refused ({exc})')
+    sched = env.get(SCHED_ENV, '')
+    if sched:
+        policy, _, prio = sched.partition(':')
+        try:
+            if policy != 'fifo':
+                raise ValueError(f'unknown policy {policy!r} (only fifo)')
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(prio or 10)))
+            APPLIED['sched'] = f'fifo:{int(prio or 10)}'
+        except (OSError, ValueError) as exc:
+            _warn(name, f'scheduling {sched!r} refused ({exc})')
+    return APPLIED

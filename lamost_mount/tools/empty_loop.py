@@ -1,0 +1,159 @@
+"""The machine's ceiling: the servo loop's message pattern with nothing else.
+
+One small message per hop (a serialized Vector3Stamped), no computation, the
+same runner as the nodes (ros/runtime.py): a *head* publishes sample k, a *mid*
+passes it to a *tail*, the tail answers the head. lockstep: the head publishes
+k+1 when the answer to k is back (samples per wall second); realtime: the head
+publishes sample k at origin + k / rate and counts a tick at which the answer to
+the previous sample is not back as late. Over three processes (as the 'processes'
+layout) or two (head | mid + tail in one process, as 'servo').
+
+    python -m lamost_mount.tools.empty_loop --processes 2 --mode lockstep --samples 5000
+
+lamost-mount-bench runs it beside the graph in the same run (docs/results.md).
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+
+from ..ros import wire
+from ..ros.diagnostics import percentiles
+from ..ros.qos import LOCKSTEP_QOS, PUB_QOS
+from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
+
+TOPIC = {'head': '/empty/a', 'mid': '/empty/b', 'tail': '/empty/c'}     # what each publishes
+LISTENS = {'head': '/empty/c', 'mid': '/empty/a', 'tail': '/empty/b'}
+SPLITS = {3: (('head',), ('mid',), ('tail',)), 2: (('head',), ('mid', 'tail'))}
+
+
+class Hop(Node):
+    """One role of the empty loop (see the module doc)."""
+
+    def __init__(self, role, mode, rate, samples):
+        super().__init__(f'empty_{role}')
+        self.role, self.mode, self.samples = role, mode, samples
+        self.ts_ns = int(round(1e9 / rate))
+        self.pub = self.create_publisher(Vector3Stamped, TOPIC[role], PUB_QOS)
+        self.create_subscription(Vector3Stamped, LISTENS[role], self.on_message,
+                                 LOCKSTEP_QOS, raw=True)
+        self.k, self.answered, self.late, self.origin = 0, -1, 0, None
+        self.t0 = self.t1 = None
+        self.sent_ns, self.latency_us, self.tick_late_us = {}, [], []
+
+    def on_message(self, data):
+        ns = wire.VECTOR3.stamp_ns(data)
+        if self.role != 'head':
+            self.pub.publish(wire.VECTOR3.pack(ns, x=0.0))
+            return
+        self.answered = ns // self.ts_ns
+        sent = self.sent_ns.pop(self.answered, None)
+        if sent is not None:
+            self.latency_us.append((time.monotonic_ns() - sent) / 1000.0)
+        if self.mode == 'lockstep' and self.answered == self.k - 1:
+            self.send()
+
+    def send(self):
+        if self.k >= self.samples:
+            self.t1 = time.monotonic()
+            return
+        self.sent_ns[self.k] = time.monotonic_ns()
+        self.pub.publish(wire.VECTOR3.pack(self.k * self.ts_ns, x=0.0))
+        self.k += 1
+
+    def deadline_ns(self):
+        if self.mode != 'realtime' or self.origin is None or self.t1 is not None:
+            return None
+        return self.origin + self.k * self.ts_ns
+
+    def on_deadline(self):
+        self.tick_late_us.append((time.monotonic_ns() - self.deadline_ns()) / 1000.0)
+        if self.k > 0 and self.answered < self.k - 1:
+            self.late += 1
+        self.send()
+
+    def start(self):
+        self.t0 = time.monotonic()
+        if self.mode == 'lockstep':
+            self.send()
+        else:
+            self.origin = time.monotonic_ns() + 10 * self.ts_ns
+
+    def ready(self):
+        return self.pub.get_subscription_count() > 0 and \
+            self.count_publishers(LISTENS[self.role]) > 0
+
+
+def run_roles(roles, mode, rate, samples, limit_s=120.0):
+    """One process of the loop: its roles until the head is done; the head's figures."""
+    stop = StopRequest()
+    rclpy.init()
+    hops = [Hop(r, mode, rate, samples) for r in roles]
+    head = hops[0] if hops[0].role == 'head' else None
+    rt = Runtime(hops, rclpy.get_default_context())
+    end, settled = time.monotonic() + limit_s, None
+    while not stop.poll() and time.monotonic() < end:
+        rt.spin_once(0.05)
+        if head is None:
+            continue
+        if head.t1 is not None:
+            break
+        if head.t0 is None:
+            settled = settled or (time.monotonic() if head.ready() else None)
+            if settled and time.monotonic() - settled > 1.0:
+                head.start()
+    out = None
+    if head is not None and head.t1 is not None:
+        out = {'samples_per_s': head.k / max(head.t1 - head.t0, 1e-9),
+               'late_pct': 100.0 * head.late / max(head.k - 1, 1), 'samples': head.k,
+               **percentiles(head.latency_us, 'latency'),
+               **percentiles(head.tick_late_us, 'tick_lateness')}
+    rclpy.try_shutdown()
+    return out
+
+
+def measure(processes, mode, rate=1000.0, samples=5000):
+    """Run the loop over 2 or 3 processes; the head's figures (None if it failed)."""
+    env = dict(os.environ, **{PARENT_ENV: str(os.getpid())})
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if 'ROS_DOMAIN_ID' not in os.environ:
+        env['ROS_DOMAIN_ID'] = str(180 + os.getpid() % 50)
+    procs = [subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.empty_loop',
+                               '--roles', ','.join(roles), '--mode', mode, '--rate', str(rate),
+                               '--samples', str(samples)], env=env, stdout=subprocess.PIPE,
+                              text=True) for roles in SPLITS[processes]]
+    try:
+        out = procs[0].communicate(timeout=180)[0]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.terminate()
+            p.wait(timeout=10)
+    lines = out.strip().splitlines()
+    return json.loads(lines[-1]) if lines else None
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--processes', type=int, choices=(2, 3), default=3)
+    ap.add_argument('--roles', help='(internal) the roles of this process')
+    ap.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--samples', type=int, default=5000)
+    args = ap.parse_args(argv)
+    if args.roles:
+        print(json.dumps(run_roles(args.roles.split(','), args.mode, args.rate, args.samples)),
+              flush=True)
+        return 0
+    print(json.dumps(measure(args.processes, args.mode, args.rate, args.samples)))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
