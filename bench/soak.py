@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from lamost_mount.tools.cli import machine
 from lamost_mount.tools.graph import run_graph
 from lamost_mount.core.config import Scenario
 
@@ -37,9 +38,16 @@ def main():
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--interval', type=float, default=30.0)
     ap.add_argument('--json')
+    ap.add_argument('--layout', default='container',
+                    help='container (default, as a realtime launch), servo, processes')
+    ap.add_argument('--delay-compensation', type=int, default=0, metavar='D')
     args = ap.parse_args()
+    print(f'# {machine()}, {time.strftime("%Y-%m-%d")}, layout {args.layout}', flush=True)
     sc = Scenario(mode='realtime', rate_hz=args.rate, duration_s=args.duration,
                   settle_s=min(5.0, args.duration / 2))
+    if args.delay_compensation:
+        sc = sc.replace(delay_compensation=True,
+                        delay_compensation_steps=args.delay_compensation)
     rows = []
     state = {'next': time.monotonic() + args.interval, 't0': time.monotonic()}
 
@@ -64,8 +72,10 @@ def main():
               + ', '.join(f'{n} {v / 1024:.1f} MiB' for n, v in row['rss_kib'].items()
                           if v is not None), flush=True)
 
-    m = run_graph(sc, progress=False, monitor=monitor)
+    m = run_graph(sc, progress=False, monitor=monitor, layout=args.layout)
     out = {'rows': rows, 'duration_s': args.duration, 'rate_hz': args.rate,
+           'layout': args.layout, 'machine': machine(), 'date': time.strftime('%Y-%m-%d'),
+           'rms_arcsec': m.get('position_error_rms_arcsec'),
            'late_commands': m.get('late_commands'), 'missed_commands': m.get('missed_commands'),
            'failure': m.get('failure')}
     if len(rows) >= 4:

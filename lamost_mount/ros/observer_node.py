@@ -67,9 +67,13 @@ class ObserverNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, TOPICS['diagnostics'],
                                               DIAG_QOS)
         qos = sub_qos(sc)
-        self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
-                                 self._on_applied, qos, raw=True)
-        self.passive_subscriptions = set()   # taken when an encoder sample comes
+        applied = self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
+                                           self._on_applied, qos, raw=True)
+        # taken when an encoder sample comes: in realtime the plant publishes the
+        # voltage of its tick just before the encoder sample, and one process's
+        # messages come in the order they were sent (lockstep waits for voltages:
+        # there they must wake the observer)
+        self.passive_subscriptions = {applied} if self.realtime else set()
         if self._voltage_from_commands(sc):
             # a command stamped s acts over [t_s, t_s+1) when it is in time
             self.commands = self.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],

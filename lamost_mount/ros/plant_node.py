@@ -56,7 +56,7 @@ class PlantNode(Node):
         self.started = self.finished = False
         self.origin_ns = None                # realtime: sample k due at origin + k ts
         self.tick_stats = dict(late_ticks=0, max_lateness_us=0.0)
-        self._pub_ns = {}                    # sample -> monotonic ns of its encoder
+        self._pub_ns = {}                    # sample -> system-clock ns of its encoder
         self.latency = HopLatency().samples  # encoder publish -> command, per sample [us]
         self.hop = HopLatency()              # /mount/drive_voltage publish -> take
         self.trace = Trace('plant')
@@ -171,7 +171,7 @@ class PlantNode(Node):
 
     def _send_encoder(self, k):
         s = self._sample
-        self._pub_ns.setdefault(k, time.monotonic_ns())
+        self._pub_ns.setdefault(k, time.time_ns())
         self.pub_enc.publish(wire.JOINT_STATE.pack(self.sclock.stamp_ns(k),
                                                    position=s.position, velocity=s.velocity))
         self.trace('encoder_out', k)
@@ -188,10 +188,14 @@ class PlantNode(Node):
         if k % self.sc.clock_every == 0:
             self.pub_clock.publish(wire.CLOCK.pack(self.sclock.stamp_ns(k)))
 
-    def _note_latency(self, idx):
+    def _note_latency(self, idx, info):
+        """Encoder sample ``idx`` published -> its command received by the middleware
+        (MessageInfo's received stamp, the system clock: in realtime the command waits
+        for the tick to be taken, that wait is not the loop's latency)."""
         t = self._pub_ns.pop(idx, None)
         if t is not None:
-            self.latency.append((time.monotonic_ns() - t) / 1000.0)
+            got = (info or {}).get('received_timestamp') or time.time_ns()
+            self.latency.append((got - t) / 1000.0)
         if len(self._pub_ns) > 2000:                 # samples never answered
             for key in sorted(self._pub_ns)[:1000]:
                 del self._pub_ns[key]
@@ -213,14 +217,14 @@ class PlantNode(Node):
             if refused:
                 drive.stats[refused] += 1
             elif drive.latest is not None and drive.latest[0] == idx:
-                self._note_latency(idx)
+                self._note_latency(idx, info)
             return
         if self.finished or not self.started:
             return
         if idx != drive.k:
             drive.stats['rejected_future' if idx > drive.k else 'rejected_stale'] += 1
             return
-        self._note_latency(idx)
+        self._note_latency(idx, info)
         self._step_lockstep(u)
 
     def _step_lockstep(self, u):

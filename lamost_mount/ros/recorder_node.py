@@ -98,9 +98,10 @@ class RecorderNode(Node):
                 self.diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
                 self.diagnostics_at[st.name] = now
 
-    def writers_matched(self):
-        """True if every topic recorded reliably has a matched writer."""
-        return all(s.get_publisher_count() > 0 for s in self.subs.values())
+    def writers_matched(self, skip=()):
+        """True if every topic recorded reliably (but those of ``skip``) has a matched
+        writer."""
+        return all(s.get_publisher_count() > 0 for k, s in self.subs.items() if k not in skip)
 
     def open_gate(self):
         """Tell the plant (start_gate) that the run may start."""

@@ -35,6 +35,9 @@ SLOW_S = 1.2
 MAX_WAIT_S = 0.1
 TAKE_AT_ONCE = 16
 SERVICES_S = 0.05     # parameter services are served this often
+#: deferred work runs once this much is queued even while messages keep coming
+#: (a lockstep ring inside one process always has one queued)
+LATER_BACKLOG = 32
 
 
 class StopRequest:
@@ -94,10 +97,11 @@ class Runtime:
     Each round: take what is already queued on the subscriptions (no wait: an
     intra-process message, or one that came while a callback ran, is taken at
     once); if none, run the nodes' deferred work (``node.later``: callables a
-    node queues behind its critical output); only then wait on the wait set until
-    a message, a timer or the next deadline. Parameter services are served from a
-    second wait set every SERVICES_S (their latency does not matter, their cost
-    in every wait does)."""
+    node queues behind its critical output; also when LATER_BACKLOG of them
+    are queued, so a process that is never idle still publishes them); only
+    then wait on the wait set until a message, a timer or the next deadline.
+    Parameter services are served from a second wait set every SERVICES_S
+    (their latency does not matter, their cost in every wait does)."""
 
     def __init__(self, nodes, context, take_at_once=TAKE_AT_ONCE):
         self.nodes = list(nodes)
@@ -135,11 +139,14 @@ class Runtime:
             took += take_all(sub, self.take_at_once)
         return took > 0
 
-    def _run_later(self):
-        """The nodes' deferred work; True if there was some."""
+    def _run_later(self, backlog_only=False):
+        """The nodes' deferred work (with ``backlog_only``, only that of nodes with at
+        least LATER_BACKLOG queued); True if there was some."""
         ran = False
         for node in self.nodes:
             later = getattr(node, 'later', None)
+            if backlog_only and (not later or len(later) < LATER_BACKLOG):
+                continue
             while later:
                 later.pop(0)()
                 ran = True
@@ -148,7 +155,8 @@ class Runtime:
     def spin_once(self, max_wait_s=MAX_WAIT_S):
         """One round (see the class doc): at most max_wait_s or until a deadline."""
         self._refresh()
-        if not (self._poll() or self._run_later()):
+        busy = self._poll()
+        if not (self._run_later(backlog_only=busy) or busy):
             self._wait(max_wait_s)
         now = time.monotonic_ns()
         for node in self.nodes:

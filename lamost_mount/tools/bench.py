@@ -15,11 +15,11 @@
    each degraded law.
 2. Graph check: the 1 kHz default scenario through the ROS graph, lockstep and
    realtime, against the offline number.
-3. Loop timing: lockstep simulated-seconds per wall-second, realtime late and
-   missed commands at 500 Hz / 1 kHz / 2 kHz, end-to-end loop latency (encoder
-   publish -> command at the plant) and per-hop topic latency (DDS source ->
-   received, per input) as median / p99 / max, CPU per node; the same at 1 kHz
-   with the three nodes in one process (--container).
+3. Loop timing (bench_timing.py): the empty loops over 2 and 3 processes as the
+   machine's ceiling; lockstep samples per second per layout and as a share of
+   that ceiling; realtime 1 kHz and 2 kHz per layout without and with delay
+   compensation (processes: also set to the measured delay): late and missed
+   commands, RMS, loop latency, CPU per sample per process, start-up time.
 4. Faults in the graph: a node killed and restarted by the launcher (lockstep,
    each node; realtime 250 Hz, the controller) with the interruption and the
    tracking recovery time, and realtime 250 Hz with 10 % command loss + 2 ms.
@@ -36,6 +36,7 @@ import numpy as np
 from ..core.config import Scenario
 from ..core.loop.servo import simulate
 from .bench_tables import REFERENCE_ROW, markdown
+from .bench_timing import timing
 from .cli import machine
 from .graph import STOP, run_graph, stop_on_signals
 
@@ -115,33 +116,6 @@ def grid(quick):
     if quick:
         return [(r, 0.001) for r in rates] + [(1000.0, n) for n in noises if n != 0.001]
     return [(r, n) for r in rates for n in noises]
-
-
-def _timing_row(label, m):
-    n = max(1, int(round(m['sim_time_s'] * m['rate_hz'])))
-    return {'run': label, 'speed': m['sim_time_s'] / max(m['run_wall_time_s'], 1e-9),
-            'late_pct': 100.0 * m['late_commands'] / n,
-            'missed_pct': 100.0 * m['missed_commands'] / n,
-            'lat': (m['loop_latency_median_us'], m['loop_latency_p99_us'],
-                    m['loop_latency_max_us']),
-            'hops': m['hop_latency_us'], 'cpu': m['cpu_percent'],
-            'rms': m.get('position_error_rms_arcsec', float('nan'))}
-
-
-def timing(duration, settle):
-    """Part 3: lockstep and realtime runs of the graph at 500 / 1000 / 2000 Hz."""
-    rows = []
-    for rate, container in ((500.0, False), (1000.0, False), (2000.0, False),
-                            (1000.0, True)):
-        sc = Scenario(rate_hz=rate, duration_s=duration, settle_s=settle)
-        tag = f'{rate:.0f} Hz' + (' container' if container else '')
-        for label, over in (('lockstep', {}), ('realtime', {'mode': 'realtime'})):
-            print(f'  timing: {label} {tag}', file=sys.stderr, flush=True)
-            m = run_graph(sc.replace(**over), progress=False, container=container)
-            if m.get('interrupted'):
-                return rows
-            rows.append(_timing_row(f'{label} {tag}', m))
-    return rows
 
 
 def fault_cases(duration=8.0, settle=2.0):
@@ -277,7 +251,7 @@ def main(argv=None):
     if 'accuracy' in parts and not offline(results, args.quick):
         return 130
     steps = (('graph', lambda: graph_check(duration, settle)),
-             ('timing', lambda: timing(duration if args.quick else 10.0, settle)),
+             ('timing', lambda: timing(duration if args.quick else 10.0)),
              ('faults', graph_faults))
     for part, run in steps:
         if part in parts and not STOP.is_set():

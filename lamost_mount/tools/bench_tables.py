@@ -57,23 +57,29 @@ def _robustness(rows):
     return lines
 
 
-def _hop(hops, name):
-    v = hops.get(name, {})
-    return f"{v.get('median', float('nan')) / 1e3:.2f} / {v.get('p99', float('nan')) / 1e3:.2f}"
-
-
-def _timing(rows):
-    lines = ['', '**loop timing** (default controller, sine; latency in ms, median / p99 / '
-             'max; hops = DDS source → received, median / p99)', '',
-             '| run | sim-s / wall-s | late | missed | loop latency | hop encoder | '
-             'hop state | hop command | CPU % |', '|---|---|---|---|---|---|---|---|---|']
-    for g in rows:
-        cpu = ', '.join(f'{k} {v:.0f}' for k, v in sorted(g['cpu'].items()))
-        lines.append(f"| {g['run']} | {g['speed']:.2f} | {g['late_pct']:.1f} % | "
-                     f"{g['missed_pct']:.1f} % | {g['lat'][0] / 1e3:.2f} / "
-                     f"{g['lat'][1] / 1e3:.2f} / {g['lat'][2] / 1e3:.1f} | "
-                     f"{_hop(g['hops'], 'encoder')} | {_hop(g['hops'], 'state')} | "
-                     f"{_hop(g['hops'], 'command')} | {cpu} |")
+def _timing(part):
+    lines = ['', '**loop timing** (default controller, sine; the empty loop: the same '
+             'messages over as many processes, nothing else; latency = encoder published '
+             '-> command at the plant, median / p99 ms; CPU per sample of each process, '
+             'µs)', '', '| empty loop | lockstep samples/s | realtime 1 kHz late | '
+             'latency median / p99 ms |', '|---|---|---|---|']
+    for procs in (2, 3):
+        lo, rt = part['ceiling'].get(f'{procs} lockstep', {}), \
+            part['ceiling'].get(f'{procs} realtime', {})
+        lines.append(f"| {procs} processes | {lo.get('samples_per_s', float('nan')):.0f} | "
+                     f"{rt.get('late_pct', float('nan')):.1f} % | "
+                     f"{rt.get('latency_median_us', float('nan')) / 1e3:.2f} / "
+                     f"{rt.get('latency_p99_us', float('nan')) / 1e3:.2f} |")
+    lines += ['', '| run | samples/s | of the empty loop | late | missed | RMS ″ | latency ms '
+              '| CPU µs per sample | start-up s |', '|---|---|---|---|---|---|---|---|---|']
+    for g in part['rows']:
+        cpu = ', '.join(f'{k} {v:.0f}' for k, v in sorted(g['cpu_us'].items()))
+        share = '–' if g['of_ceiling'] is None else f"{g['of_ceiling']:.2f}"
+        lines.append(f"| {g['run']} | {g['samples_per_s']:.0f} | {share} | "
+                     f"{g['late_pct']:.1f} % | {g['missed_pct']:.1f} % | {g['rms']:.4f} | "
+                     f"{g['lat'][0] / 1e3:.2f} / {g['lat'][1] / 1e3:.2f} | {cpu} | "
+                     f"{g['startup_s']:.1f} |" + (f" FAILED: {g['failure']}" if g['failure']
+                                                 else ''))
     return lines
 
 

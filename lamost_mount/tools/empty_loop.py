@@ -118,8 +118,9 @@ def run_roles(roles, mode, rate, samples, limit_s=120.0):
     return out
 
 
-def measure(processes, mode, rate=1000.0, samples=5000):
-    """Run the loop over 2 or 3 processes; the head's figures (None if it failed)."""
+def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False):
+    """Run the loop over 2 or 3 processes; the head's figures (None if it failed or
+    ``stop()`` said so)."""
     env = dict(os.environ, **{PARENT_ENV: str(os.getpid())})
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if 'ROS_DOMAIN_ID' not in os.environ:
@@ -128,8 +129,13 @@ def measure(processes, mode, rate=1000.0, samples=5000):
                                '--roles', ','.join(roles), '--mode', mode, '--rate', str(rate),
                                '--samples', str(samples)], env=env, stdout=subprocess.PIPE,
                               text=True) for roles in SPLITS[processes]]
+    out = ''
     try:
-        out = procs[0].communicate(timeout=180)[0]
+        end = time.monotonic() + 180.0
+        while procs[0].poll() is None and time.monotonic() < end and not stop():
+            time.sleep(0.05)
+        if procs[0].poll() is not None:
+            out = procs[0].communicate()[0]
     finally:
         for p in procs:
             if p.poll() is None:

@@ -67,33 +67,52 @@ LAYOUTS = {'processes': NODES, 'servo': ('plant', 'servo'), 'container': ('conta
 COMPOSED = {'servo': ('observer', 'controller'), 'container': ()}
 
 
-def default_layout(sc):
-    """servo (plant beside observer + controller) in realtime, three processes in
-    lockstep."""
-    return 'servo' if sc.mode == 'realtime' else 'processes'
+def default_layout(sc, faults=(), external=None):
+    """Three processes in lockstep; in realtime the container (the one layout that
+    holds 1 kHz on a two-core machine: docs/results.md) unless a fault or a user's node
+    needs a node in a process of its own (then three processes)."""
+    if sc.mode != 'realtime' or faults or external:
+        return 'processes'
+    return 'container'
 
 
-def node_command(name, params_file, extra=()):
+def node_command(name, params_file, extra=(), external=None):
     """argv starting process ``name`` (a node, 'servo' or 'container') with the
-    current interpreter."""
+    current interpreter; ``external``: {node: argv} of nodes the user replaced (they
+    get the parameter file too)."""
+    external = external or {}
+    ros_args = ['--ros-args', '--params-file', params_file, *extra]
+    if name in external:
+        return [*external[name], *ros_args]
     if name in COMPOSED:
-        module = ['lamost_mount.ros.container', *COMPOSED[name]]
-    else:
-        module = [f'lamost_mount.ros.{name}_node']
-    return [sys.executable, '-m', *module, '--ros-args', '--params-file', params_file,
-            *extra]
+        nodes = [n for n in COMPOSED[name] if n not in external]
+        return [sys.executable, '-m', 'lamost_mount.ros.container', *nodes, *ros_args]
+    return [sys.executable, '-m', f'lamost_mount.ros.{name}_node', *ros_args]
+
+
+def layout_processes(layout, external):
+    """The processes of a layout when the user replaced some nodes with their own."""
+    procs = list(LAYOUTS[layout])
+    for name in external:
+        if layout == 'container' or name == 'plant':
+            raise ValueError(f'external {name!r}: only the observer or the controller, not '
+                             'with the container layout')
+        if name not in procs:
+            procs.append(name)                # out of the servo process, its own
+    return tuple(procs)
 
 
 class Graph:
     """The node processes of a run and their shutdown."""
 
     def __init__(self, params_file, env, log_dir, names=NODES, extra=(), prefix=None,
-                 env_of=None):
+                 env_of=None, external=None):
         self.procs = {}
         self.logs = {}
         self._spec = (params_file, env, tuple(extra))
         #: {process or '*': {variable: value}}: extra environment (scheduling)
         self.env_of = dict(env_of or {})
+        self.external = dict(external or {})    # {node: argv} the user's own nodes
         #: {node: argv prefix}, e.g. ['ip', 'netns', 'exec', 'A'] (multi-host test)
         self.prefix = dict(prefix or {})
         for name in names:
@@ -105,7 +124,8 @@ class Graph:
         env = dict(env, **self.env_of.get('*', {}), **self.env_of.get(name, {}),
                    **{PARENT_ENV: str(os.getpid())})
         self.procs[name] = subprocess.Popen(
-            [*self.prefix.get(name, ()), *node_command(name, params_file, extra)], env=env,
+            [*self.prefix.get(name, ()),
+             *node_command(name, params_file, extra, self.external)], env=env,
             stdout=self.logs[name], stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             start_new_session=True, preexec_fn=_pdeathsig)
 
@@ -211,11 +231,14 @@ class GraphRun:
 
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                  layout=None, container=False, record=None, plot=None, faults=(),
-                 respawn=True, monitor=None, node_prefix=None, scheduling=None):
-        self.layout = 'container' if container else (layout or default_layout(sc))
+                 respawn=True, monitor=None, node_prefix=None, scheduling=None,
+                 external=None):
+        self.layout = 'container' if container else (
+            layout or default_layout(sc, faults, external))
         if self.layout not in LAYOUTS:
             raise ValueError(f'layout must be one of {", ".join(LAYOUTS)}, got {layout!r}')
-        self.processes = LAYOUTS[self.layout]
+        self.external = dict(external or {})     # {node: argv}: the user's own nodes
+        self.processes = layout_processes(self.layout, self.external)
         for n, _ in faults:
             if n not in self.processes:
                 raise ValueError(f'fault: unknown process {n!r} (in the {self.layout} '
@@ -269,7 +292,8 @@ class GraphRun:
         self.recording = Recording(self.sc.rate_hz, self.record is not None)
         self.wall0 = time.monotonic()
         self.graph = Graph(params, env, self.log_dir, names=self.processes,
-                           prefix=self.node_prefix, env_of=self.scheduling)
+                           prefix=self.node_prefix, env_of=self.scheduling,
+                           external=self.external)
         self._wait_for_graph()
         self._wait_for_writers()
         self.recording.node.open_gate()          # the plant may start
@@ -278,13 +302,22 @@ class GraphRun:
     def wall(self):
         return time.monotonic() - self.wall0
 
+    @property
+    def ours(self):
+        """The package's nodes in this run (not the user's own)."""
+        return [n for n in NODES if n not in self.external]
+
+    def external_topics(self):
+        """Recorded topics a user's node may not publish (the controller's reference)."""
+        return ('reference',) if 'controller' in self.external else ()
+
     def _wait_for_writers(self):
         """The recorder has matched every writer it records before the plant starts
         (the plant's start gate): a run loses no sample to a reader that matched late.
         At most DISCOVERY_TIMEOUT_S."""
         end = time.monotonic() + DISCOVERY_TIMEOUT_S
         while time.monotonic() < end and not STOP.is_set():
-            if self.recording.node.writers_matched():
+            if self.recording.node.writers_matched(skip=self.external_topics()):
                 return
             if self.graph.dead():
                 raise GraphError(f'node exited during discovery: {self.graph.dead()}')
@@ -296,7 +329,7 @@ class GraphRun:
         while time.monotonic() < end:
             if STOP.is_set():
                 raise KeyboardInterrupt
-            if set(NODES) <= set(node.get_node_names()):
+            if set(self.ours) <= set(node.get_node_names()):
                 return
             if self.graph.dead():
                 raise GraphError(f'node exited during discovery: {self.graph.dead()}')
@@ -329,11 +362,16 @@ class GraphRun:
     def _complete(self, rec):
         """The plant finished and every sample arrived, or the recorder made no
         progress for 3 s after the plant finished (reported as samples_missing)."""
+        if 'first_sample_s' not in self.marks and rec.truth_samples() > 0:
+            self.marks['first_sample_s'] = self.wall()      # start-up: launch -> sample
+            if 'finished' not in self.marks:    # else no CPU figure (it would be negative)
+                self._cpu_from = self.graph.cpu_seconds()
         if 'finished' not in self.marks:
             if rec.plant_status().get('finished') != 'True':
                 return False
             self.marks['finished'] = self._progress = time.monotonic()
             self._count = -1
+            self._cpu_to = self.graph.cpu_seconds()
         count = rec.truth_samples()
         if count >= self.n_steps:
             return True
@@ -406,7 +444,7 @@ class GraphRun:
         self._drain_topics(rec)
         done = self.marks.get('finished')
         end = time.monotonic() + 1.5
-        names = [] if done is None else list(NODES)
+        names = [] if done is None else list(self.ours)
         while names and time.monotonic() < end and not STOP.is_set():
             names = [n for n in names if not rec.status_since(n, done)]
             time.sleep(POLL_S)

@@ -112,8 +112,20 @@ def _run_fields(run, status):
         'interrupted': run.interrupted, 'delay_compensation': sc.delay_compensation,
         'layout': run.layout,
         'cpu_percent': {n: 100.0 * c / wall for n, c in run.cpu.items()} if wall else {},
+        'cpu_per_sample_us': _cpu_per_sample(run),
+        'startup_s': run.marks.get('first_sample_s', float('nan')),
         'restarts': {n: c for n, c in run.restarts.items() if c},
     }
+
+
+def _cpu_per_sample(run):
+    """CPU time of each process per sample over the run itself (from its first sample
+    to the plant's end: not the start-up) [us]."""
+    a, b = getattr(run, '_cpu_from', None), getattr(run, '_cpu_to', None)
+    samples = run.recording.node.truth_samples()
+    if not a or not b or samples < 2:
+        return {}
+    return {n: 1e6 * (b[n] - a[n]) / samples for n in b if n in a}
 
 
 def _applied_voltage_counts(rec, first_command_tick):

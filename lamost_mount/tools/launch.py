@@ -8,6 +8,7 @@ JSON with --json. The launcher's name notwithstanding this is a Python program,
 not a ROS 2 launch file (ros2launch is not installable from PyPI).
 """
 import os
+import shlex
 import sys
 
 from ..core.config import ConfigError
@@ -39,9 +40,10 @@ def _fmt(x):
 def build_parser():
     ap = scenario_parser('lamost-mount-launch', __doc__.split('\n')[0])
     ap.add_argument('--mode', choices=('lockstep', 'realtime'))
-    ap.add_argument('--delay-compensation', action='store_true',
-                    help='observer one-step prediction (realtime; lockstep with '
-                         'command_delay_steps = 1)')
+    ap.add_argument('--delay-compensation', nargs='?', type=int, const=1, metavar='D',
+                    help='the observer predicts D samples ahead (default 1) and the '
+                         'controller aims at k(t+D): set D to the loop delay in samples '
+                         '(lockstep: with command_delay_steps = D)')
     ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: isolated)')
     ap.add_argument('--record', metavar='FILE.mcap',
                     help='record every topic to MCAP (ROS 2 encoding); with --reference '
@@ -53,10 +55,14 @@ def build_parser():
                     help='end the run when a node dies (default: restart it and report '
                          'the interruption)')
     ap.add_argument('--layout', choices=tuple(LAYOUTS),
-                    help="processes: one per node; servo: the plant beside observer + "
-                         "controller in one process (default in realtime); container: all "
-                         'in one (default in lockstep: processes)')
+                    help="processes: one per node (default in lockstep, or with --fault / "
+                         "--external); servo: the plant beside observer + controller in one "
+                         "process; container: all three in one (default in realtime)")
     ap.add_argument('--container', action='store_true', help='the same as --layout container')
+    ap.add_argument('--external', action='append', default=[], metavar='NODE=COMMAND',
+                    help='run your own node instead of NODE (observer or controller): '
+                         'COMMAND is split as a shell splits words and gets --ros-args '
+                         '--params-file FILE; repeatable')
     ap.add_argument('--sched', metavar='fifo[:PRIO]',
                     help='run the nodes with SCHED_FIFO (warned and ignored where refused)')
     ap.add_argument('--cpus', action='append', default=[], metavar='PROCESS=CPUS',
@@ -75,6 +81,18 @@ def parse_scheduling(args):
         if not sep or not cpus.replace(',', '').isdigit():
             raise ConfigError(f'--cpus expects PROCESS=CPUS (e.g. plant=0), got {item!r}')
         out.setdefault(name, {})[CPUS_ENV] = cpus
+    return out
+
+
+def parse_external(items):
+    """{node: argv} of --external NODE=COMMAND."""
+    out = {}
+    for item in items:
+        name, sep, cmd = item.partition('=')
+        if not sep or name not in ('observer', 'controller') or not cmd.strip():
+            raise ConfigError(f'--external expects NODE=COMMAND with NODE observer or '
+                              f'controller, got {item!r}')
+        out[name] = shlex.split(cmd)
     return out
 
 
@@ -102,12 +120,14 @@ def record_path(record, ref, refs):
 def main(argv=None):
     args = build_parser().parse_args(argv)
     extra = (['mode=' + args.mode] if args.mode else []) + (
-        ['delay_compensation=true'] if args.delay_compensation else [])
+        ['delay_compensation=true', f'delay_compensation_steps={args.delay_compensation}']
+        if args.delay_compensation else [])
     args.set = extra + args.set
     try:
         sc = scenario_from_args(args)
         faults = parse_faults(args.fault)
         scheduling = parse_scheduling(args)
+        external = parse_external(args.external)
     except ConfigError as exc:
         print(f'lamost-mount-launch: {exc}', file=sys.stderr)
         return 2
@@ -120,7 +140,8 @@ def main(argv=None):
                           progress=not args.quiet, layout=args.layout,
                           container=args.container,
                           record=record_path(args.record, ref, refs), plot=args.plot,
-                          faults=faults, respawn=not args.no_respawn, scheduling=scheduling)
+                          faults=faults, respawn=not args.no_respawn, scheduling=scheduling,
+                          external=external)
         except ValueError as exc:            # a fault for a process this layout lacks
             print(f'lamost-mount-launch: {exc}', file=sys.stderr)
             return 2

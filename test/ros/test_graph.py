@@ -275,16 +275,22 @@ def test_nodes_are_console_scripts_on_path():
 def test_every_layout_is_the_same_graph_and_reproduces_offline(domain, probe, layout,
                                                               processes):
     """The layouts only group the nodes into processes: the same three nodes on the
-    same topics (as topic inspection sees them), the same result bit for bit."""
-    sc = Scenario(duration_s=2.0, settle_s=1.0)
-    seen = {'nodes': set(), 'topics': set()}
+    same topics (as topic inspection sees them), the same result bit for bit; the
+    recorder gets the samples while the run goes on (a process that is never idle
+    still publishes what it defers), every one of them."""
+    sc = Scenario(duration_s=3.0, settle_s=1.0)
+    seen = {'nodes': set(), 'topics': set(), 'during_run': 0}
 
     def look(graph, rec):
         seen['nodes'] |= set(rec.get_node_names())
         seen['topics'] |= {t for t, _ in rec.get_topic_names_and_types()}
+        if rec.plant_status().get('finished') != 'True':
+            seen['during_run'] = max(seen['during_run'], rec.truth_samples())
     m = run_graph(sc, domain_id=domain, progress=False, layout=layout, monitor=look)
     off, _ = simulate(sc)
     assert m['layout'] == layout and m['exit_codes'] == dict.fromkeys(processes, 0)
+    assert m['samples_missing'] == 0 and m['samples_recorded'] == 3000
+    assert seen['during_run'] > 0
     assert {'plant', 'observer', 'controller'} <= seen['nodes']
     assert {t for k, t in TOPICS.items() if k != 'diagnostics'} <= seen['topics']
     for key in ('position_error_rms_arcsec', 'disturbance_estimate_nrmse', 'voltage_rms'):

@@ -172,7 +172,7 @@ def test_the_benchmark_stopped_in_its_graph_part_leaves_no_node(tmp_path, domain
                                                                  sig):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     p = subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.bench', '--quick', '--only',
-                          'timing', '--out', str(tmp_path), '--doc',
+                          'graph', '--out', str(tmp_path), '--doc',
                           str(tmp_path / 'results.md')], env=env,
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:

@@ -125,6 +125,6 @@ def test_lint_is_clean():
     ruff = shutil.which('ruff') or os.path.join(os.path.dirname(sys.executable), 'ruff')
     if not os.path.exists(ruff):
         pytest.fail('ruff is not installed (it is in the test extras)')
-    p = subprocess.run([ruff, 'check', 'lamost_mount', 'test', 'bench'], cwd=REPO,
+    p = subprocess.run([ruff, 'check', '.'], cwd=REPO,
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stdout + p.stderr

@@ -1,0 +1,91 @@
+#!/usr/bin/env python3
+"""A user's own controller for the emulated mount, written against the topics alone.
+
+It uses nothing of lamost_mount: it subscribes to the observer's estimate
+(/mount/observer/state, trajectory_msgs/JointTrajectory: one point for joint
+'azimuth' with position [rad], velocity [rad/s], acceleration [rad/s^2]) and
+answers each estimate with a drive voltage on /mount/drive_voltage
+(geometry_msgs/Vector3Stamped, vector.x [V]) stamped with the estimate's own stamp
+- the sample time the command acts from. The law: a PID on the position error
+with velocity feed-forward, saturated at the drive limit; the reference is the
+paper's sine, 10" sin t + 10", computed from the stamp.
+
+    python examples/pid_controller.py --ros-args -p kp:=5.3e6 -p ki:=8.4e7 -p kd:=1e5
+
+Replace the emulator's controller with it:
+
+    lamost-mount-launch --mode realtime --external controller="python examples/pid_controller.py"
+"""
+import math
+import signal
+
+import rclpy
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from trajectory_msgs.msg import JointTrajectory
+
+ARCSEC = math.pi / 648000.0
+QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                 reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+class PidController(Node):
+    """PID with velocity feed-forward on the observer's estimate."""
+
+    def __init__(self):
+        super().__init__('pid_controller')
+        p = {name: self.declare_parameter(name, value).value for name, value in (
+            ('kp', 5.3e6), ('ki', 8.4e7), ('kd', 1.0e5), ('feedforward', 1000.0),
+            ('voltage_limit', 48.0), ('rate_hz', 1000.0))}
+        self.kp, self.ki, self.kd = p['kp'], p['ki'], p['kd']
+        self.kff, self.limit, self.ts = p['feedforward'], p['voltage_limit'], 1.0 / p['rate_hz']
+        self.integral = 0.0
+        self.last = None                                  # the last stamp answered
+        self.pub = self.create_publisher(Vector3Stamped, '/mount/drive_voltage', QOS)
+        self.create_subscription(JointTrajectory, '/mount/observer/state', self.on_state, QOS)
+        self.cmd = Vector3Stamped()
+        self.cmd.header.frame_id = 'azimuth'
+
+    @staticmethod
+    def reference(t):
+        """The paper's sine: k(t) [rad] and k'(t) [rad/s]."""
+        return (10.0 * math.sin(t) + 10.0) * ARCSEC, 10.0 * math.cos(t) * ARCSEC
+
+    def on_state(self, msg):
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if not msg.points or 'azimuth' not in msg.joint_names or stamp == self.last:
+            return
+        i = list(msg.joint_names).index('azimuth')
+        pos, vel = msg.points[0].positions[i], msg.points[0].velocities[i]
+        if not (math.isfinite(pos) and math.isfinite(vel)):
+            return
+        k, k1 = self.reference(stamp[0] + stamp[1] * 1e-9)
+        e, ed = k - pos, k1 - vel
+        u_raw = self.kp * e + self.ki * (self.integral + self.ts * e) + self.kd * ed + \
+            self.kff * k1
+        u = max(-self.limit, min(self.limit, u_raw))
+        if u == u_raw or e * u_raw < 0:                  # anti-windup: conditional
+            self.integral += self.ts * e
+        self.last = stamp
+        self.cmd.header.stamp = msg.header.stamp
+        self.cmd.vector.x = u
+        self.pub.publish(self.cmd)
+
+
+def main():
+    rclpy.init()
+    node = PidController()
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    try:
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,103 @@
+"""The loop-timing part of lamost-mount-bench: the graph against the machine's ceiling.
+
+In one run (so the figures compare on one machine state): the empty loops
+(tools/empty_loop.py: the loop's messages over 2 and 3 processes, nothing else)
+in lockstep and realtime; the graph in lockstep in every layout (samples per
+second, and as a share of the empty loop with as many processes); the graph in
+realtime at 1 kHz and 2 kHz per layout, without and with delay compensation - in
+the 'processes' layout with the compensation set to the loop delay measured in
+the run before it. Per run: late and missed commands, the tracking error, the loop
+latency (encoder published -> command received at the plant), CPU per sample of each
+process and the start-up time (launch -> first sample).
+"""
+import math
+import sys
+
+from ..core.config import Scenario
+from .empty_loop import measure
+from .graph import STOP, run_graph
+
+#: the empty loop with as many processes as each layout
+CEILING_OF = {'servo': 2, 'processes': 3, 'container': 2}
+
+
+def ceilings(samples=5000):
+    """{(processes, mode): figures} of the empty loops."""
+    out = {}
+    for procs in (2, 3):
+        for mode in ('lockstep', 'realtime'):
+            print(f'  timing: empty loop, {procs} processes, {mode}', file=sys.stderr,
+                  flush=True)
+            out[f'{procs} {mode}'] = measure(procs, mode, 1000.0, samples,
+                                             stop=STOP.is_set) or {}
+    return out
+
+
+def row(label, m, ceiling=None):
+    """One table row from a run's metrics."""
+    n = max(1, int(round(m.get('sim_time_s', 0.0) * m['rate_hz'])))
+    speed = m.get('achieved_rate_hz', 0.0)
+    return {'run': label, 'samples_per_s': speed,
+            'of_ceiling': speed / ceiling if ceiling else None,
+            'late_pct': 100.0 * m.get('late_commands', 0) / n,
+            'missed_pct': 100.0 * m.get('missed_commands', 0) / n,
+            'rms': m.get('position_error_rms_arcsec', float('nan')),
+            'lat': (m.get('loop_latency_median_us', math.nan),
+                    m.get('loop_latency_p99_us', math.nan)),
+            'cpu_us': m.get('cpu_per_sample_us', {}),
+            'startup_s': m.get('startup_s', math.nan), 'failure': m.get('failure')}
+
+
+def lockstep_rows(duration, ceiling):
+    rows = []
+    for layout in ('processes', 'servo', 'container'):
+        print(f'  timing: lockstep, {layout}', file=sys.stderr, flush=True)
+        m = run_graph(Scenario(duration_s=duration, settle_s=min(2.0, duration / 2)),
+                      progress=False, layout=layout)
+        if m.get('interrupted'):
+            break
+        c = ceiling.get(f'{CEILING_OF[layout]} lockstep', {}).get('samples_per_s')
+        rows.append(row(f'lockstep 1 kHz, {layout}', m, c))
+    return rows
+
+
+def realtime_rows(duration):
+    rows = []
+    for rate in (1000.0, 2000.0):
+        for layout in ('container', 'servo', 'processes'):
+            base = Scenario(mode='realtime', rate_hz=rate, duration_s=duration,
+                            settle_s=min(2.0, duration / 2))
+            for comp in (0, 1):
+                sc = base.replace(delay_compensation=True,
+                                  delay_compensation_steps=comp) if comp else base
+                label = f'realtime {rate / 1000:g} kHz, {layout}' + (
+                    f', compensation {comp}' if comp else '')
+                print(f'  timing: {label}', file=sys.stderr, flush=True)
+                m = run_graph(sc, progress=False, layout=layout)
+                if STOP.is_set():
+                    return rows
+                rows.append(row(label, m))
+                if not comp and layout == 'processes' and rate == 1000.0:
+                    rows += measured_compensation(base, m, layout, label)
+    return rows
+
+
+def measured_compensation(base, m, layout, label):
+    """A run with the compensation set to the loop delay the run before measured."""
+    lat = m.get('loop_latency_median_us', math.nan)
+    if not math.isfinite(lat):
+        return []
+    steps = max(1, int(math.ceil(lat * 1e-6 * base.rate_hz)))
+    if steps == 1:
+        return []
+    sc = base.replace(delay_compensation=True, delay_compensation_steps=steps)
+    print(f'  timing: {label}, compensation {steps} (measured)', file=sys.stderr, flush=True)
+    return [row(f'{label}, compensation {steps} (measured)',
+                run_graph(sc, progress=False, layout=layout))]
+
+
+def timing(duration):
+    """The whole part: the ceilings, then the graph's rows."""
+    ceiling = ceilings()
+    return {'ceiling': ceiling, 'rows': lockstep_rows(duration, ceiling) + (
+        [] if STOP.is_set() else realtime_rows(duration))}
