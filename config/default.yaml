@@ -139,7 +139,7 @@ observer:
     observer_outage_s: 0.0
 controller:
   ros__parameters:
-    # 'sine' 10"sin t + 10", 'slope' 1"t + 1", 'tracking' constant-rate ramp; one of 'sine', 'slope', 'tracking'
+    # 'sine' 10"sin t + 10", 'slope' 1"t + 1", 'tracking' constant-rate ramp, 'star' a star's track on star_axis (astropy, offline); one of 'sine', 'slope', 'tracking', 'star'
     reference: 'sine'
     # sine reference amplitude [arcsec]; a finite number in [-1000000.0, 1000000.0]
     sine_amplitude_arcsec: 10.0
@@ -155,6 +155,30 @@ controller:
     tracking_rate_arcsec_s: 15.041
     # tracking ramp offset [arcsec]; a finite number in [-1300000.0, 1300000.0]
     tracking_offset_arcsec: 0.0
+    # reference 'star': a catalogue name (core/sky/catalogue.py), 'RA,DEC' (ICRS, deg) or 'zenith_pass' (a star culminating 1 deg from the zenith mid-run); a string
+    star_target: 'Capella'
+    # reference 'star': UTC instant of t = 0, ISO 8601; a string
+    star_start_utc: '2026-12-16T13:00:00'
+    # reference 'star': the axis the mount model drives; one of 'azimuth', 'altitude'
+    star_axis: 'azimuth'
+    # reference 'star': atmospheric refraction in the altitude (standard atmosphere); true or false
+    star_refraction: false
+    # reference 'star': astropy sample step, interpolated in between [s]; a finite number in [0.01, 60.0]
+    star_step_s: 1.0
+    # observing site: 'xinglong' (40.3958 N, 117.5775 E, 960 m), 'lenghu' (38.6068 N, 93.8961 E, 4200 m) or 'custom' (site_latitude_deg, ...); one of 'xinglong', 'lenghu', 'custom'
+    site: 'xinglong'
+    # site 'custom': geodetic latitude [deg]; a finite number in [-90.0, 90.0]
+    site_latitude_deg: 40.3958
+    # site 'custom': longitude, east positive [deg]; a finite number in [-180.0, 360.0]
+    site_longitude_deg: 117.5775
+    # site 'custom': height above the ellipsoid [m]; a finite number in [-500.0, 9000.0]
+    site_height_m: 960.0
+    # rate limit of either axis: a star track that needs more is refused [deg/s]; a finite number in (0.0, 100.0]
+    mount_max_rate_deg_s: 1.0
+    # acceleration limit of either axis: a star track that needs more is refused [deg/s^2]; a finite number in (0.0, 100.0]
+    mount_max_accel_deg_s2: 0.5
+    # lowest altitude the mount points at: a star track that goes lower is refused [deg]; a finite number in [0.0, 89.0]
+    mount_min_altitude_deg: 10.0
     # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see core/control/factory.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'
     controller: 'hosm'
     # gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' (grid optimum, < 10 deg); one of 'robust', 'aggressive'

@@ -269,7 +269,8 @@ PARAMS = (
        's', hi=1.0e6, **_NONNEG),
     # --- controller -------------------------------------------------------
     _p('reference', CONTROLLER, 'sine', "'sine' 10\"sin t + 10\", 'slope' 1\"t + 1\", "
-       "'tracking' constant-rate ramp", choices=('sine', 'slope', 'tracking')),
+       "'tracking' constant-rate ramp, 'star' a star's track on star_axis (astropy, offline)",
+       choices=('sine', 'slope', 'tracking', 'star')),
     _p('sine_amplitude_arcsec', CONTROLLER, 10.0, 'sine reference amplitude', 'arcsec',
        lo=-1.0e6, hi=1.0e6),
     _p('sine_offset_arcsec', CONTROLLER, 10.0, 'sine reference offset', 'arcsec',
@@ -284,6 +285,37 @@ PARAMS = (
        'arcsec/s', lo=-1.0e6, hi=1.0e6),
     _p('tracking_offset_arcsec', CONTROLLER, 0.0, 'tracking ramp offset', 'arcsec',
        lo=-1.3e6, hi=1.3e6),
+    _p('star_target', CONTROLLER, 'Capella',
+       "reference 'star': a catalogue name (core/sky/catalogue.py), 'RA,DEC' (ICRS, deg) or "
+       "'zenith_pass' (a star culminating 1 deg from the zenith mid-run)"),
+    _p('star_start_utc', CONTROLLER, '2026-12-16T13:00:00',
+       "reference 'star': UTC instant of t = 0, ISO 8601"),
+    _p('star_axis', CONTROLLER, 'azimuth', "reference 'star': the axis the mount model drives",
+       choices=('azimuth', 'altitude')),
+    _p('star_refraction', CONTROLLER, False,
+       "reference 'star': atmospheric refraction in the altitude (standard atmosphere)"),
+    _p('star_step_s', CONTROLLER, 1.0,
+       "reference 'star': astropy sample step, interpolated in between", 's', lo=0.01,
+       hi=60.0),
+    _p('site', CONTROLLER, 'xinglong',
+       "observing site: 'xinglong' (40.3958 N, 117.5775 E, 960 m), 'lenghu' (38.6068 N, "
+       "93.8961 E, 4200 m) or 'custom' (site_latitude_deg, ...)",
+       choices=('xinglong', 'lenghu', 'custom')),
+    _p('site_latitude_deg', CONTROLLER, 40.3958, "site 'custom': geodetic latitude", 'deg',
+       lo=-90.0, hi=90.0),
+    _p('site_longitude_deg', CONTROLLER, 117.5775, "site 'custom': longitude, east positive",
+       'deg', lo=-180.0, hi=360.0),
+    _p('site_height_m', CONTROLLER, 960.0, "site 'custom': height above the ellipsoid", 'm',
+       lo=-500.0, hi=9000.0),
+    _p('mount_max_rate_deg_s', CONTROLLER, 1.0,
+       'rate limit of either axis: a star track that needs more is refused', 'deg/s',
+       hi=100.0, **_POS),
+    _p('mount_max_accel_deg_s2', CONTROLLER, 0.5,
+       'acceleration limit of either axis: a star track that needs more is refused',
+       'deg/s^2', hi=100.0, **_POS),
+    _p('mount_min_altitude_deg', CONTROLLER, 10.0,
+       'lowest altitude the mount points at: a star track that goes lower is refused', 'deg',
+       lo=0.0, hi=89.0),
     _p('controller', CONTROLLER, 'hosm',
        "'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true "
        "acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' "
@@ -363,10 +395,27 @@ def check_cross(values):
     if values['delay_compensation'] and any(values[f] > 0 for f in faults):
         raise ConfigError("parameter 'delay_compensation' works without injected faults only "
                           f"({', '.join(faults)} = 0): it predicts a fixed delay")
+    if values['reference'] == 'star':
+        check_star(values)
     if values['settle_s'] >= values['duration_s']:
         raise ConfigError(f"parameter 'settle_s' must be < duration_s "
                           f"({values['duration_s']!r}), got {values['settle_s']!r}")
 
+
+
+def check_star(values):
+    """The star reference's text parameters parse (no astropy needed)."""
+    from datetime import datetime
+    from .sky.catalogue import parse_target
+    try:
+        parse_target(values['star_target'])
+    except ValueError as exc:
+        raise ConfigError(f"parameter 'star_target' must be {exc}") from None
+    try:
+        datetime.fromisoformat(values['star_start_utc'])
+    except ValueError:
+        raise ConfigError("parameter 'star_start_utc' must be an ISO 8601 UTC instant "
+                          f"(e.g. 2026-12-16T13:00:00), got {values['star_start_utc']!r}") from None
 
 class Scenario:
     """A validated, complete set of parameter values (attribute access)."""

@@ -40,7 +40,7 @@ class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
         self.params = ParamBinding(self, CONTROLLER, runtime=RUNTIME,
-                                   on_change=self._on_params)
+                                   on_change=self._on_params, refuse=self._refuse)
         sc = self.sc = self.params.scenario
         self.sclock = SampleClock(sc.rate_hz)
         self.path = ControlPath(sc)
@@ -73,6 +73,14 @@ class ControllerNode(Node):
         self.later = []                      # work behind the critical output (runtime)
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _refuse(self, sc, changes):
+        """A star track is computed at start-up (astropy: about a second): a
+        switch to it while running would stall the loop."""
+        if 'reference' in changes and sc.reference == 'star' != self.sc.reference:
+            return ("parameter 'reference': 'star' is set at start-up only (its track is "
+                    'computed when the node starts); restart the node to change it')
+        return None
 
     def _on_params(self, sc, changes):
         self.path.retune(sc)

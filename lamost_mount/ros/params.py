@@ -28,12 +28,14 @@ class ParamBinding:
     """Declares a node's schema parameters and keeps a validated Scenario.
 
     ``runtime`` names the parameters that may change while running; the others
-    are read-only after start-up."""
+    are read-only after start-up; ``refuse(new, changes)`` may return a reason
+    to refuse an otherwise valid change."""
 
-    def __init__(self, node, section, runtime=(), on_change=None):
+    def __init__(self, node, section, runtime=(), on_change=None, refuse=None):
         self.node = node
         self.runtime = set(runtime)
         self.on_change = on_change
+        self.refuse = refuse
         values = {p.name: self._declare(p) for p in params_of(section)}
         self.scenario = Scenario(values)     # raises ConfigError at start-up
         node.add_on_set_parameters_callback(self._on_set)
@@ -64,6 +66,9 @@ class ParamBinding:
             new = self.scenario.replace(**changes)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        reason = self.refuse(new, changes) if self.refuse is not None else None
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
         self.scenario = new
         if self.on_change is not None and changes:
             self.on_change(new, changes)

@@ -11,7 +11,7 @@ import sys
 
 from ..core.config import ConfigError, Scenario, parse_param_file
 
-REFERENCES = ('sine', 'slope', 'tracking', 'both')
+REFERENCES = ('sine', 'slope', 'tracking', 'star', 'both')
 
 
 def add_scenario_options(ap):
@@ -19,6 +19,9 @@ def add_scenario_options(ap):
     ap.add_argument('--config', help='ROS 2 parameter file (default: config/default.yaml)')
     ap.add_argument('--reference', choices=REFERENCES,
                     help="'both': the paper's two references, one after the other")
+    ap.add_argument('--target', help="reference 'star': a catalogue name, 'RA,DEC' [deg] "
+                    "or 'zenith_pass' (parameter star_target)")
+    ap.add_argument('--start', help="reference 'star': UTC start, ISO 8601 (star_start_utc)")
     ap.add_argument('--duration', type=float, help='simulated seconds')
     ap.add_argument('--settle', type=float, help='score from this time on [s]')
     ap.add_argument('--rate', type=float, help='sample rate [Hz]')
@@ -46,7 +49,8 @@ def scenario_from_args(args):
         over[key.strip()] = yaml.safe_load(val)
     for key, val in (('reference', args.reference if args.reference != 'both' else None),
                      ('duration_s', args.duration), ('rate_hz', args.rate),
-                     ('seed', args.seed), ('settle_s', args.settle)):
+                     ('seed', args.seed), ('settle_s', args.settle),
+                     ('star_target', args.target), ('star_start_utc', args.start)):
         if val is not None:
             over[key] = val
     return load_scenario(args.config or default_config_path(), **over)

@@ -21,6 +21,16 @@ def format_summary(m):
             f"{m['duration_s']:g} s simulated in {m['wall_time_s']:.2f} s wall")
 
 
+def star_reference(sc, ref):
+    """The star track of a 'star' run, described on stdout (None otherwise)."""
+    if ref != 'star':
+        return None
+    from ..core.sky.reference import describe, sky_of
+    sky = sky_of(sc)
+    print(describe(sky, sc))
+    return getattr(sky, sc.star_axis)
+
+
 def main(argv=None):
     args = scenario_parser('lamost-mount-sim', __doc__.split('\n')[0]).parse_args(argv)
     try:
@@ -36,7 +46,12 @@ def main(argv=None):
 
     results, traces = [], {}
     for ref in references(args, sc):
-        m, traces[ref] = simulate(sc.replace(reference=ref), progress=progress)
+        try:
+            m, traces[ref] = simulate(sc.replace(reference=ref), progress=progress,
+                                      reference_obj=star_reference(sc, ref))
+        except ConfigError as exc:
+            print(f'lamost-mount-sim: {exc}', file=sys.stderr)
+            return 2
         if not args.quiet:
             print(file=sys.stderr)
         print(format_summary(m))

@@ -149,6 +149,9 @@ def test_yaml_parameters_reach_nodes_and_runtime_changes(tmp_path, domain, probe
         assert res.results[0].successful
         got = probe.wait_future(ctl.get_parameters(['hosm_gain']))
         assert got.values[0].double_value == 12.0
+        res = probe.wait_future(ctl.set_parameters([Parameter('reference', value='star')]))
+        assert not res.results[0].successful
+        assert "'reference': 'star' is set at start-up only" in res.results[0].reason
         res = probe.wait_future(clients['plant'].set_parameters(
             [Parameter('R', value=3.0)]))
         assert not res.results[0].successful and 'R' in res.results[0].reason

@@ -3,6 +3,7 @@
 sine:     k = A sin(w t) + B             (paper: 10" sin t + 10")
 slope:    k = r t + B                    (paper: 1" t + 1")
 tracking: k = r t + B, constant rate     (e.g. sidereal 15.041"/s)
+star:     one axis of a star's track (core/sky, astropy offline)
 
 Amplitudes are given in arcsec (edge units) and returned in rad.
 :meth:`Reference.derivatives` returns (k, k', k'', k''').
@@ -35,7 +36,7 @@ class RampReference:
 
 
 def make_reference(sc, kind=None):
-    """Reference of a scenario ('sine', 'slope' or 'tracking')."""
+    """Reference of a scenario ('sine', 'slope', 'tracking' or 'star')."""
     kind = kind or sc.reference
     if kind == 'sine':
         return SineReference(arcsec_to_rad(sc.sine_amplitude_arcsec),
@@ -46,4 +47,18 @@ def make_reference(sc, kind=None):
     if kind == 'tracking':
         return RampReference(arcsec_to_rad(sc.tracking_rate_arcsec_s),
                              arcsec_to_rad(sc.tracking_offset_arcsec))
-    raise ValueError(f"unknown reference {kind!r} (allowed: 'sine', 'slope', 'tracking')")
+    if kind == 'star':
+        from ..sky.reference import star_reference
+        return star_reference(sc)
+    raise ValueError(f"unknown reference {kind!r} (allowed: 'sine', 'slope', 'tracking', "
+                     "'star')")
+
+
+#: parameter-name prefixes a reference is made of
+REFERENCE_PREFIXES = ('reference', 'sine_', 'slope_', 'tracking_', 'star_', 'site', 'mount_')
+
+
+def reference_key(sc):
+    """The values the scenario's reference is made of: equal keys, same reference."""
+    return tuple(sorted((k, v) for k, v in sc.as_dict().items()
+                        if k.startswith(REFERENCE_PREFIXES) or k == 'duration_s'))

@@ -22,7 +22,7 @@ from collections import namedtuple
 import math
 
 from ..control.factory import make_controller, state_source
-from ..control.reference import make_reference
+from ..control.reference import make_reference, reference_key
 from ..control.supervisor import DegradedLaw, ObserverWatch
 from ..estimation.levant import LevantDifferentiator
 from ..units import rad_to_arcsec
@@ -71,7 +71,8 @@ class ControlPath:
     def retune(self, sc):
         """Parameters that may change while running (gains, law, reference)."""
         self.law = make_controller(sc)
-        self.ref = make_reference(sc)
+        if reference_key(sc) != reference_key(self.sc):
+            self.ref = make_reference(sc)
         self.sc = sc
 
     @property

@@ -1,0 +1,111 @@
+"""The star-tracking reference of a scenario (``reference: star``).
+
+The track of ``star_target`` from the site, starting at ``star_start_utc`` for
+the run's duration, on the axis ``star_axis``. Refused (ConfigError naming the
+parameter) when the star is below ``mount_min_altitude_deg`` at some instant,
+or when either axis needs more than ``mount_max_rate_deg_s`` or
+``mount_max_accel_deg_s2``.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import ConfigError
+from .catalogue import SITES, ZENITH_PASS_DISTANCE_DEG, parse_target
+from .track import StarTrack, sample_times
+
+#: sidereal rotation rate of the Earth [rad/s]
+SIDEREAL_RATE = 7.292115e-5
+
+
+@dataclass
+class Sky:
+    """Both axes' tracks of one star and what they demand of the mount."""
+
+    name: str
+    ra_deg: float
+    dec_deg: float
+    azimuth: StarTrack
+    altitude: StarTrack
+    peak_rate: dict             # axis -> max |k'| [rad/s] over the run
+    peak_accel: dict            # axis -> max |k''| [rad/s^2]
+    altitude_range: tuple       # (min, max) altitude [rad]
+
+
+def site_of(sc):
+    """(lat_deg, lon_deg, height_m) of the scenario's site."""
+    if sc.site == 'custom':
+        return (sc.site_latitude_deg, sc.site_longitude_deg, sc.site_height_m)
+    return SITES[sc.site]
+
+
+def target_of(sc, site):
+    """(name, ra_deg, dec_deg): a catalogue star, RA,DEC, or the zenith pass
+    (culminating ZENITH_PASS_DISTANCE_DEG from the zenith mid-run)."""
+    from .astrometry import culminating_target
+    name, ra, dec = parse_target(sc.star_target)
+    if ra is None:
+        ra, dec = culminating_target(sc.star_start_utc, sc.duration_s / 2, site,
+                                     ZENITH_PASS_DISTANCE_DEG)
+    return name, ra, dec
+
+
+def sky_of(sc):
+    """The :class:`Sky` of a scenario; raises ConfigError if the mount cannot follow."""
+    from .astrometry import altaz
+    site = site_of(sc)
+    name, ra, dec = target_of(sc, site)
+    times, _ = sample_times(sc.duration_s, sc.star_step_s)
+    az, alt = altaz(sc.star_start_utc, times, ra, dec, site, sc.star_refraction)
+    tracks = {'azimuth': StarTrack(az, sc.star_step_s), 'altitude': StarTrack(alt, sc.star_step_s)}
+    fine = np.linspace(0.0, sc.duration_s, 4 * int(math.ceil(sc.duration_s / sc.star_step_s)) + 1)
+    rate, accel = {}, {}
+    for axis, tr in tracks.items():
+        d = np.array([tr.derivatives(t) for t in fine])
+        rate[axis], accel[axis] = float(np.max(np.abs(d[:, 1]))), float(np.max(np.abs(d[:, 2])))
+    sky = Sky(name, ra, dec, tracks['azimuth'], tracks['altitude'], rate, accel,
+              (float(np.min(alt[4:-4])), float(np.max(alt[4:-4]))))
+    check_limits(sc, sky)
+    return sky
+
+
+def check_limits(sc, sky):
+    """Refuse a track the mount cannot follow (parameter named, values given)."""
+    low = math.degrees(sky.altitude_range[0])
+    if low < sc.mount_min_altitude_deg:
+        raise ConfigError(f"parameter 'star_target': {sky.name} is at {low:.2f} deg altitude "
+                          f'during the run from {sc.star_start_utc}, below '
+                          f'mount_min_altitude_deg = {sc.mount_min_altitude_deg!r}')
+    for axis in ('azimuth', 'altitude'):
+        rate, accel = math.degrees(sky.peak_rate[axis]), math.degrees(sky.peak_accel[axis])
+        if rate > sc.mount_max_rate_deg_s:
+            raise ConfigError(f"parameter 'mount_max_rate_deg_s' = {sc.mount_max_rate_deg_s!r}: "
+                              f'the {axis} track of {sky.name} needs {rate:.4g} deg/s')
+        if accel > sc.mount_max_accel_deg_s2:
+            raise ConfigError(f"parameter 'mount_max_accel_deg_s2' = "
+                              f'{sc.mount_max_accel_deg_s2!r}: the {axis} track of '
+                              f'{sky.name} needs {accel:.4g} deg/s^2')
+
+
+def star_reference(sc):
+    """The reference object (``derivatives(t)``) of the scenario's star axis."""
+    sky = sky_of(sc)
+    return getattr(sky, sc.star_axis)
+
+
+def culmination_rate(dec_deg, zenith_distance_rad):
+    """Azimuth rate at culmination, omega_E cos(dec) / sin(z) [rad/s]."""
+    return SIDEREAL_RATE * math.cos(math.radians(dec_deg)) / math.sin(zenith_distance_rad)
+
+
+def describe(sky, sc):
+    """One line on the track: target, start pointing, what each axis demands."""
+    def axis(name):
+        tr = getattr(sky, name)
+        return (f'{name} from {math.degrees(tr.origin) % 360.0:.4f} deg, peak rate '
+                f'{math.degrees(sky.peak_rate[name]):.5f} deg/s, peak acceleration '
+                f'{math.degrees(sky.peak_accel[name]):.3g} deg/s^2')
+    return (f'star track: {sky.name} (RA {sky.ra_deg:.5f}, Dec {sky.dec_deg:.5f} deg) from '
+            f'{sc.site} at {sc.star_start_utc} UTC for {sc.duration_s:g} s; '
+            f'{axis("azimuth")}; {axis("altitude")}; driven axis {sc.star_axis}')
