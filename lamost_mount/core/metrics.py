@@ -102,3 +102,21 @@ def zero_runs(voltage, first=0):
     if z.size == 0:
         return 0
     return int(z[0] + np.count_nonzero(np.diff(z) == 1))
+
+
+def torque_ripple(tr, settle, window_s=0.02):
+    """RMS of the motor torque about its 20 ms moving mean [N*m]."""
+    t, T = tr['t'], tr['torque']
+    ts = t[1] - t[0]
+    n = max(1, int(round(window_s / ts)))
+    kernel = np.ones(n) / n
+    mean = np.convolve(T, kernel, mode='same')
+    w = t >= settle
+    return float(np.sqrt(np.mean((T[w] - mean[w]) ** 2)))
+
+
+def copper_loss(tr, sc, settle):
+    """Mean R i^2 over the scored window [W] (plant's true R)."""
+    i = tr['torque'] / (sc.Kt * sc.mismatch_Kt)
+    w = tr['t'] >= settle
+    return float(np.mean(sc.R * sc.mismatch_R * i[w] ** 2))

@@ -12,7 +12,8 @@
    compensation), plant/model mismatch (J +20 %, Kt -10 %, R +30 %), a 10 Hz
    structural mode; faults (link.py / supervisor.py): 10 % command loss, 2 ms
    command delay, both, 10 % encoder loss + 2 ms, a 1 s observer outage with
-   each degraded law.
+   each degraded law. These runs go to Dask as a sweep's do (tools/sweep.py): a
+   local cluster with a worker process per core, --scheduler, or --serial.
 2. Graph check: the 1 kHz default scenario through the ROS graph, lockstep and
    realtime, against the offline number.
 3. Loop timing (bench_timing.py): the empty loops over 2 and 3 processes as the
@@ -23,7 +24,11 @@
 4. Faults in the graph: a node killed and restarted by the launcher (lockstep,
    each node; realtime 250 Hz, the controller) with the interruption and the
    tracking recovery time, and realtime 250 Hz with 10 % command loss + 2 ms.
-Writes bench/results.json and bench/results.md (--out) and shows progress.
+Also: star tracks per axis (bench_sky.py, part 'sky') and a user's controller
+node in realtime (part 'external').
+Writes bench/results.json and docs/results.md and shows progress. ``--only PART``
+runs some parts and keeps the others' figures from the results.json there (each
+part says when and where it was measured).
 """
 import argparse
 import json
@@ -36,9 +41,11 @@ import numpy as np
 from ..core.config import Scenario
 from ..core.loop.servo import simulate
 from .bench_tables import REFERENCE_ROW, markdown
-from .bench_timing import timing
+from .bench_sky import sky_rows
+from .bench_timing import external_rows, timing
 from .cli import machine
 from .graph import STOP, run_graph, stop_on_signals
+from .sweep import add_executor_options, execute
 
 #: (row label, scenario overrides)
 ROWS = (
@@ -54,7 +61,7 @@ ROWS = (
     ('boundary-layer SMC (robust)', {'controller': 'smc'}),
     ('PID (aggressive, PM < 10 deg)', {'controller': 'pid', 'baseline_tuning': 'aggressive'}),
 )
-PARTS = ('accuracy', 'graph', 'timing', 'faults')
+PARTS = ('accuracy', 'sky', 'graph', 'timing', 'external', 'faults')
 ROBUSTNESS = (
     ('1 sample command delay', {'command_delay_steps': 1}),
     ('1 sample delay + compensation', {'command_delay_steps': 1,
@@ -77,29 +84,10 @@ ROBUSTNESS = (
 )
 
 
-def torque_ripple(tr, settle, window_s=0.02):
-    """RMS of the motor torque about its 20 ms moving mean [N*m]."""
-    t, T = tr['t'], tr['torque']
-    ts = t[1] - t[0]
-    n = max(1, int(round(window_s / ts)))
-    kernel = np.ones(n) / n
-    mean = np.convolve(T, kernel, mode='same')
-    w = t >= settle
-    return float(np.sqrt(np.mean((T[w] - mean[w]) ** 2)))
-
-
-def copper_loss(tr, sc, settle):
-    """Mean R i^2 over the scored window [W] (plant's true R)."""
-    i = tr['torque'] / (sc.Kt * sc.mismatch_Kt)
-    w = tr['t'] >= settle
-    return float(np.mean(sc.R * sc.mismatch_R * i[w] ** 2))
-
-
-def run_cell(sc, reference):
-    m, tr = simulate(sc, reference=reference)
-    return {'rms': m['position_error_rms_arcsec'], 'max': m['position_error_max_arcsec'],
-            'ripple': torque_ripple(tr, sc.settle_s), 'copper': copper_loss(tr, sc, sc.settle_s),
-            'dnrmse': m['disturbance_estimate_nrmse'], 'clamped': m['voltage_clamped']}
+#: bench figure <- sweep.run_one column
+CELL = {'rms': 'position_error_rms_arcsec', 'max': 'position_error_max_arcsec',
+        'ripple': 'torque_ripple_nm', 'copper': 'copper_loss_w',
+        'dnrmse': 'disturbance_estimate_nrmse', 'clamped': 'voltage_clamped'}
 
 
 def aggregate(cells):
@@ -168,7 +156,7 @@ def build_parser():
                     help='skip the ROS graph check and the loop timing')
     ap.add_argument('--only', action='append', choices=PARTS, metavar='PART',
                     help=f'run only these parts ({", ".join(PARTS)}); repeatable')
-    return ap
+    return add_executor_options(ap)
 
 
 def offline_jobs(quick):
@@ -180,27 +168,23 @@ def offline_jobs(quick):
     return jobs
 
 
-def offline(results, quick):
-    """Part 1: every offline cell over the seeds; False if stopped."""
+def offline(results, args):
+    """Part 1: every offline cell over the seeds, on Dask (sweep.execute: a local
+    cluster, --scheduler or --serial); False if stopped."""
     meta = results['meta']
-    jobs = offline_jobs(quick)
-    total, done, t0 = len(jobs) * len(meta['seeds']), 0, time.monotonic()
-    for label, over, ref, rate, noise, part in jobs:
-        runs = []
-        for seed in meta['seeds']:
-            if STOP.is_set():
-                return False
-            sc = Scenario(duration_s=meta['duration_s'], settle_s=meta['settle_s'],
-                          rate_hz=rate, position_noise_arcsec=noise, seed=seed, **over)
-            runs.append(run_cell(sc, ref))
-            done += 1
-            el = time.monotonic() - t0
-            print(f'\r  {done}/{total} runs, {el:.0f} s elapsed, ~{el / done * (total - done):.0f}'
-                  ' s left', end='', file=sys.stderr, flush=True)
+    cells = offline_jobs(args.quick)
+    jobs = [(k, dict(duration_s=meta['duration_s'], settle_s=meta['settle_s'], rate_hz=rate,
+                     position_noise_arcsec=noise, **over), seed, ref)
+            for k, (_, over, ref, rate, noise, _) in enumerate(cells) for seed in meta['seeds']]
+    rows, _ = execute(jobs, args, stop=STOP.is_set)
+    if rows is None:
+        return False
+    for k, (label, _, ref, rate, noise, part) in enumerate(cells):
+        runs = [{key: float(r[col]) for key, col in CELL.items()} for r in rows
+                if r['cell'] == k]
         key = 'row' if part == 'accuracy' else 'case'
         results[part].append({key: label, 'reference': ref, 'rate_hz': rate,
                               'noise_arcsec': noise, 'agg': aggregate(runs), 'runs': runs})
-    print(file=sys.stderr)
     return True
 
 
@@ -240,7 +224,8 @@ def write(results, out, doc):
 def main(argv=None):
     args = build_parser().parse_args(argv)
     stop_on_signals()           # SIGINT / SIGTERM: the graph run in progress stops its nodes
-    parts = set(args.only or PARTS) - ({'graph', 'timing', 'faults'} if args.no_graph else set())
+    parts = set(args.only or PARTS) - ({'graph', 'timing', 'external', 'faults'}
+                                       if args.no_graph else set())
     duration, settle = (6.0, 2.0) if args.quick else (20.0, 5.0)
     t0 = time.monotonic()
     results = {'meta': {'date': time.strftime('%Y-%m-%d'),
@@ -248,20 +233,40 @@ def main(argv=None):
                         'duration_s': duration, 'settle_s': settle,
                         'seeds': list(range(1, 1 + (args.seeds or (2 if args.quick else 3))))},
                'accuracy': [], 'robustness': []}
-    if 'accuracy' in parts and not offline(results, args.quick):
+    if args.only:
+        results = kept_parts(args.out, results)
+    if 'accuracy' in parts and not offline(results, args):
         return 130
-    steps = (('graph', lambda: graph_check(duration, settle)),
+    steps = (('accuracy', None),
+             ('sky', lambda: sky_rows(duration, settle, results['meta']['seeds'])),
+             ('graph', lambda: graph_check(duration, settle)),
              ('timing', lambda: timing(duration if args.quick else 10.0)),
+             ('external', lambda: external_rows(duration if args.quick else 10.0)),
              ('faults', graph_faults))
     for part, run in steps:
         if part in parts and not STOP.is_set():
-            results[part] = run()
+            if run is not None:
+                results[part] = run()
+            results.setdefault('measured', {})[part] = (f"{results['meta']['date']} on "
+                                                        f"{results['meta']['machine']}")
     if STOP.is_set():
         return 130
     print(write(results, args.out, args.doc))
     print(f'wrote {args.out}/results.json and {args.doc} ({time.monotonic() - t0:.0f} s)',
           file=sys.stderr)
     return 0
+
+
+def kept_parts(out, fresh):
+    """The results.json in ``out`` (the parts not run now keep their figures), with
+    this run's meta; ``fresh`` if there is none."""
+    path = os.path.join(out, 'results.json')
+    if not os.path.isfile(path):
+        return fresh
+    with open(path, encoding='utf-8') as fh:
+        old = json.load(fh)
+    old['meta'] = fresh['meta']
+    return old
 
 
 if __name__ == '__main__':

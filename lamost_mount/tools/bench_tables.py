@@ -12,22 +12,27 @@ def fmt(a, key, digits=4):
 
 def markdown(results):
     """The whole page: header, accuracy per reference, robustness, timing, graph, faults."""
-    lines = _header(results['meta'])
+    lines = _header(results['meta'], results.get('measured'))
     for ref in ('sine', 'slope'):
         lines += _accuracy(results['accuracy'], ref)
     lines += _robustness(results['robustness'])
-    for key, section in (('timing', _timing), ('graph', _graph), ('faults', _faults)):
+    for key, section in (('sky', sky_table), ('timing', _timing), ('external', _external),
+                         ('graph', _graph), ('faults', _faults)):
         if results.get(key):
             lines += section(results[key])
     return '\n'.join(lines) + '\n'
 
 
-def _header(meta):
-    return ['# Results (`lamost-mount-bench`)', '',
+def _header(meta, measured=None):
+    lines = ['# Results (`lamost-mount-bench`)', '',
             f'Measured {meta["date"]} on {meta["machine"]}, {meta["setting"]} setting: '
             f'{meta["duration_s"]:g} s runs scored after {meta["settle_s"]:g} s, seeds '
             f'{meta["seeds"]}; mean (min–max over seeds). Ratio = row RMS / default-row RMS '
             'in the same cell.', '']
+    if measured and len(set(measured.values())) > 1:
+        lines += ['Parts measured: ' + '; '.join(f'{k} {v}' for k, v in measured.items()) +
+                  '.', '']
+    return lines
 
 
 def _accuracy(rows, ref):
@@ -70,9 +75,19 @@ def _timing(part):
                      f"{rt.get('late_pct', float('nan')):.1f} % | "
                      f"{rt.get('latency_median_us', float('nan')) / 1e3:.2f} / "
                      f"{rt.get('latency_p99_us', float('nan')) / 1e3:.2f} |")
-    lines += ['', '| run | samples/s | of the empty loop | late | missed | RMS ″ | latency ms '
-              '| CPU µs per sample | start-up s |', '|---|---|---|---|---|---|---|---|---|']
-    for g in part['rows']:
+    return lines + _run_rows(part['rows'])
+
+
+def _external(rows):
+    return ['', "**a user's controller** (examples/pid_controller.py in its own process, "
+            "stock rclpy executor, in place of ours; servo layout: plant | observer)"
+            ] + _run_rows(rows)
+
+
+def _run_rows(rows):
+    lines = ['', '| run | samples/s | of the empty loop | late | missed | RMS ″ | latency ms '
+             '| CPU µs per sample | start-up s |', '|---|---|---|---|---|---|---|---|---|']
+    for g in rows:
         cpu = ', '.join(f'{k} {v:.0f}' for k, v in sorted(g['cpu_us'].items()))
         share = '–' if g['of_ceiling'] is None else f"{g['of_ceiling']:.2f}"
         lines.append(f"| {g['run']} | {g['samples_per_s']:.0f} | {share} | "
@@ -111,4 +126,24 @@ def _faults(rows):
                      f"{g['degraded_commands']} | {g['safe_state_entries']} | "
                      f"{g['lost_commands']} |" + (f" FAILED: {g['failure']}" if g['failure']
                                                   else ''))
+    return lines
+
+
+def sky_table(rows):
+    lines = ['', '**star tracks** (Xinglong, from 2026-12-16T13:00:00 UTC, one axis driven at '
+             'a time; offline mean over the seeds; lockstep graph: HOSM, seed 1, and whether '
+             'it equals the offline run bit for bit)', '',
+             '| target | axis | start deg | peak rate deg/s | HOSM RMS ″ | HOSM max ″ | '
+             'PI-P RMS ″ | PI-P max ″ | lockstep graph RMS ″ |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        name = f"{r['target']} ({r['what']})"
+        if 'refused' in r:
+            lines.append(f"| {name} | {r['axis']} | refused: {r['refused']} |||||||")
+            continue
+        same = '= offline' if r['graph_equal'] else '**differs**'
+        lines.append(f"| {name} | {r['axis']} | {r['start_deg']:.3f} | "
+                     f"{r['peak_rate_deg_s']:.5f} | {r['hosm']['rms']:.4f} | "
+                     f"{r['hosm']['max']:.4f} | {r['pip']['rms']:.4f} | {r['pip']['max']:.4f} | "
+                     f"{r['graph_rms']:.4f} ({same}) |")
     return lines

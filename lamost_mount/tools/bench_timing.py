@@ -11,11 +11,16 @@ latency (encoder published -> command received at the plant), CPU per sample of 
 process and the start-up time (launch -> first sample).
 """
 import math
+import os
 import sys
 
 from ..core.config import Scenario
 from .empty_loop import measure
 from .graph import STOP, run_graph
+
+#: a user's controller written against the topics alone (source tree only)
+EXAMPLE_PID = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__)))), 'examples', 'pid_controller.py')
 
 #: the empty loop with as many processes as each layout
 CEILING_OF = {'servo': 2, 'processes': 3, 'container': 2}
@@ -101,3 +106,24 @@ def timing(duration):
     ceiling = ceilings()
     return {'ceiling': ceiling, 'rows': lockstep_rows(duration, ceiling) + (
         [] if STOP.is_set() else realtime_rows(duration))}
+
+
+def external_rows(duration):
+    """A user's controller (examples/pid_controller.py, stock rclpy executor, its own
+    process) in place of ours, realtime, delay compensation over one sample."""
+    if not os.path.isfile(EXAMPLE_PID):
+        print(f'  timing: {EXAMPLE_PID} not found, no foreign-controller rows',
+              file=sys.stderr)
+        return []
+    rows = []
+    for rate in (250.0, 500.0, 1000.0):
+        sc = Scenario(mode='realtime', rate_hz=rate, delay_compensation=True,
+                      duration_s=duration, settle_s=min(2.0, duration / 2))
+        label = f'realtime {rate:g} Hz, foreign PID controller, compensation 1'
+        print(f'  timing: {label}', file=sys.stderr, flush=True)
+        m = run_graph(sc, progress=False, layout='servo',
+                      external={'controller': [sys.executable, EXAMPLE_PID]})
+        if STOP.is_set():
+            break
+        rows.append(row(label, m))
+    return rows

@@ -61,6 +61,16 @@ def references(args, sc):
     return ['sine', 'slope'] if args.reference == 'both' else [sc.reference]
 
 
+def star_reference(sc, ref):
+    """The star track of a 'star' run, described on stdout (None otherwise)."""
+    if ref != 'star':
+        return None
+    from ..core.sky.reference import describe, sky_of
+    sky = sky_of(sc)
+    print(describe(sky, sc))
+    return getattr(sky, sc.star_axis)
+
+
 def load_scenario(path=None, **overrides):
     """Load and validate a ROS 2 parameter file; ``None`` gives the defaults."""
     import yaml

@@ -8,7 +8,7 @@ import sys
 
 from ..core.config import ConfigError
 from ..core.loop.servo import simulate
-from .cli import references, scenario_from_args, scenario_parser, write_json
+from .cli import references, scenario_from_args, scenario_parser, star_reference, write_json
 
 
 def format_summary(m):
@@ -19,16 +19,6 @@ def format_summary(m):
             f"acceleration nrmse {m['acceleration_estimate_nrmse']:.3f}, "
             f"voltage RMS {m['voltage_rms']:.2f} V; "
             f"{m['duration_s']:g} s simulated in {m['wall_time_s']:.2f} s wall")
-
-
-def star_reference(sc, ref):
-    """The star track of a 'star' run, described on stdout (None otherwise)."""
-    if ref != 'star':
-        return None
-    from ..core.sky.reference import describe, sky_of
-    sky = sky_of(sc)
-    print(describe(sky, sc))
-    return getattr(sky, sc.star_axis)
 
 
 def main(argv=None):

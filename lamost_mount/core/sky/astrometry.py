@@ -24,7 +24,12 @@ REFRACTION = {'temperature_c': 5.0, 'relative_humidity': 0.5, 'wavelength_um': 0
 
 def offline_astropy():
     """Configure astropy never to download anything; returns the module."""
-    import astropy
+    try:
+        import astropy
+    except ImportError:
+        from ..config import ConfigError
+        raise ConfigError("parameter 'reference': 'star' needs astropy "
+                          "(pip install astropy; a ROS install: python3-astropy)") from None
     from astropy.utils import iers
     from astropy.utils.data import conf as data_conf
     data_conf.allow_internet = False

@@ -1,0 +1,50 @@
+"""The star-track part of lamost-mount-bench: sidereal tracks at three
+declinations and the near-zenith pass, per axis, HOSM + observer against the
+robust PI-P cascade, offline over the seeds and through the lockstep graph."""
+import math
+import sys
+
+import numpy as np
+
+from ..core.config import ConfigError, Scenario
+from ..core.loop.servo import simulate
+from ..core.sky.reference import sky_of
+from .graph import STOP, run_graph
+
+#: (target, what it stands for); start 2026-12-16T13:00:00 UTC, Xinglong
+TARGETS = (('Capella', 'Dec +46 deg'), ('Aldebaran', 'Dec +16.5 deg'),
+           ('Rigel', 'Dec -8.2 deg'), ('zenith_pass', 'culminating 1 deg from the zenith'))
+CONTROLLERS = (('hosm', 'HOSM + observer'), ('pip', 'PI-P (robust)'))
+
+
+def sky_rows(duration, settle, seeds):
+    """One row per (target, axis): peak rate, offline RMS/max per controller, and
+    the lockstep graph's RMS for HOSM (seed 1) beside the offline one."""
+    rows = []
+    for target, what in TARGETS:
+        for axis in ('azimuth', 'altitude'):
+            base = Scenario(reference='star', star_target=target, star_axis=axis,
+                            duration_s=duration, settle_s=settle)
+            print(f'  sky: {target}, {axis}', file=sys.stderr, flush=True)
+            try:
+                sky = sky_of(base)
+            except ConfigError as exc:
+                rows.append({'target': target, 'what': what, 'axis': axis, 'refused': str(exc)})
+                continue
+            row = {'target': target, 'what': what, 'axis': axis,
+                   'peak_rate_deg_s': math.degrees(sky.peak_rate[axis]),
+                   'start_deg': math.degrees(getattr(sky, axis).origin) % 360.0}
+            ref = getattr(sky, axis)
+            for law, _ in CONTROLLERS:
+                runs = [simulate(base.replace(controller=law, seed=s), reference_obj=ref)[0]
+                        for s in seeds]
+                row[law] = {k: float(np.mean([m[f'position_error_{k}_arcsec'] for m in runs]))
+                            for k in ('rms', 'max')}
+            if STOP.is_set():
+                return rows
+            m = run_graph(base.replace(seed=seeds[0]), progress=False)
+            off, _ = simulate(base.replace(seed=seeds[0]), reference_obj=ref)
+            row['graph_rms'] = m.get('position_error_rms_arcsec', float('nan'))
+            row['graph_equal'] = row['graph_rms'] == off['position_error_rms_arcsec']
+            rows.append(row)
+    return rows
