@@ -20,17 +20,17 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/sweeps', glob('config/sweeps/*.yaml')),
     ],
     python_requires='>=3.10',
-    install_requires=['setuptools', 'numpy', 'pyyaml'],
+    install_requires=['setuptools', 'numpy', 'pyyaml', 'astropy', 'dask', 'distributed'],
     extras_require={
         # ROS 2 Jazzy from PyPI wheels, for machines without a ROS 2 install.
         # On a ROS 2 install these come from the distribution instead.
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'plot': ['matplotlib'],
         'record': ['mcap', 'mcap-ros2-support'],
-        'sky': ['astropy'],
-        'test': ['astropy', 'pytest', 'pytest-timeout', 'ruff', 'hypothesis', 'matplotlib', 'mcap',
+        'test': ['pytest', 'pytest-timeout', 'ruff', 'hypothesis', 'matplotlib', 'mcap',
                  'mcap-ros2-support', 'colcon-core', 'colcon-ros', 'colcon-bash',
                  'colcon-package-information'],
     },
@@ -49,8 +49,10 @@ setup(
             'lamost-mount-sim = lamost_mount.tools.sim:main',
             'lamost-mount-launch = lamost_mount.tools.launch:main',
             'lamost-mount-topics = lamost_mount.tools.topics:main',
+            'lamost-mount-param = lamost_mount.tools.param:main',
             'lamost-mount-plot = lamost_mount.tools.plot:main',
             'lamost-mount-bench = lamost_mount.tools.bench:main',
+            'lamost-mount-sweep = lamost_mount.tools.sweep:main',
         ],
     },
 )

@@ -33,6 +33,8 @@
     velocity_noise_model: 'differencing'
     # velocity white noise, 1 sigma, used when velocity_noise_model is 'white' [arcsec/s]; a finite number in [0.0, 1000000.0]
     velocity_noise_arcsec_s: 1.4142135623730951
+    # the mount axis this loop drives: its star track, its own random streams, its per-axis parameters (altitude.NAME); 'altitude' adds the unbalance torque; one of 'azimuth', 'altitude'
+    axis: 'azimuth'
     # ROS graph timing: 'lockstep' (the plant steps when the command for the sample arrived; reproducible) or 'realtime' (the plant runs on the wall clock); one of 'lockstep', 'realtime'
     mode: 'lockstep'
     # offline simulator and lockstep plant: a command answering sample k is applied over [t_k+D, t_k+D+1) (realtime has at least 1 by transport) [samples]; an integer in [0, 100]
@@ -105,6 +107,10 @@ plant:
     wind_gust_amplitude: 300.0
     # the gust torque is redrawn every wind_hold_s [s]; a finite number in (0.0, 3600.0]
     wind_hold_s: 0.01
+    # axis 'altitude': m*g*r of the residual unbalance; load torque -m g r cos(alt), part of the disturbance [N*m]; a finite number in [0.0, 1000000.0]
+    altitude_unbalance_nm: 500.0
+    # axis 'altitude': the altitude at t = 0 (a star run sets it from the track) [deg]; a finite number in [0.0, 90.0]
+    altitude_start_deg: 45.0
     # unmodeled dynamics Delta: motor cogging torque amplitude (motor shaft) [N*m]; a finite number in [0.0, 10000.0]
     cogging_amplitude: 0.05
     # cogging periods per motor revolution; an integer in [1, 10000]
@@ -139,7 +145,7 @@ observer:
     observer_outage_s: 0.0
 controller:
   ros__parameters:
-    # 'sine' 10"sin t + 10", 'slope' 1"t + 1", 'tracking' constant-rate ramp, 'star' a star's track on star_axis (astropy, offline); one of 'sine', 'slope', 'tracking', 'star'
+    # 'sine' 10"sin t + 10", 'slope' 1"t + 1", 'tracking' constant-rate ramp, 'star' a star's track on axis (astropy, offline); one of 'sine', 'slope', 'tracking', 'star'
     reference: 'sine'
     # sine reference amplitude [arcsec]; a finite number in [-1000000.0, 1000000.0]
     sine_amplitude_arcsec: 10.0
@@ -159,8 +165,6 @@ controller:
     star_target: 'Capella'
     # reference 'star': UTC instant of t = 0, ISO 8601; a string
     star_start_utc: '2026-12-16T13:00:00'
-    # reference 'star': the axis the mount model drives; one of 'azimuth', 'altitude'
-    star_axis: 'azimuth'
     # reference 'star': atmospheric refraction in the altitude (standard atmosphere); true or false
     star_refraction: false
     # reference 'star': astropy sample step, interpolated in between [s]; a finite number in [0.01, 60.0]
@@ -177,6 +181,8 @@ controller:
     mount_max_rate_deg_s: 1.0
     # acceleration limit of either axis: a star track that needs more is refused [deg/s^2]; a finite number in (0.0, 100.0]
     mount_max_accel_deg_s2: 0.5
+    # highest altitude the mount points at: a star track that goes higher is refused [deg]; a finite number in [1.0, 90.0]
+    mount_max_altitude_deg: 90.0
     # lowest altitude the mount points at: a star track that goes lower is refused [deg]; a finite number in [0.0, 89.0]
     mount_min_altitude_deg: 10.0
     # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see core/control/factory.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'

@@ -131,6 +131,10 @@ PARAMS = (
     _p('velocity_noise_arcsec_s', COMMON, 1.4142135623730951,
        "velocity white noise, 1 sigma, used when velocity_noise_model is 'white'",
        'arcsec/s', hi=1.0e6, **_NONNEG),
+    _p('axis', COMMON, 'azimuth',
+       "the mount axis this loop drives: its star track, its own random streams, its "
+       "per-axis parameters (altitude.NAME); 'altitude' adds the unbalance torque",
+       choices=('azimuth', 'altitude')),
     _p('mode', COMMON, 'lockstep',
        "ROS graph timing: 'lockstep' (the plant steps when the command for the sample "
        "arrived; reproducible) or 'realtime' (the plant runs on the wall clock)",
@@ -221,6 +225,12 @@ PARAMS = (
        **_NONNEG, hi=1.0e7),
     _p('wind_hold_s', PLANT, 0.01, 'the gust torque is redrawn every wind_hold_s', 's',
        hi=3600.0, **_POS),
+    _p('altitude_unbalance_nm', PLANT, 500.0,
+       "axis 'altitude': m*g*r of the residual unbalance; load torque -m g r cos(alt), "
+       'part of the disturbance', 'N*m', hi=1.0e6, **_NONNEG),
+    _p('altitude_start_deg', PLANT, 45.0,
+       "axis 'altitude': the altitude at t = 0 (a star run sets it from the track)", 'deg',
+       lo=0.0, hi=90.0),
     _p('cogging_amplitude', PLANT, 0.05,
        'unmodeled dynamics Delta: motor cogging torque amplitude (motor shaft)', 'N*m',
        **_NONNEG, hi=1.0e4),
@@ -269,7 +279,7 @@ PARAMS = (
        's', hi=1.0e6, **_NONNEG),
     # --- controller -------------------------------------------------------
     _p('reference', CONTROLLER, 'sine', "'sine' 10\"sin t + 10\", 'slope' 1\"t + 1\", "
-       "'tracking' constant-rate ramp, 'star' a star's track on star_axis (astropy, offline)",
+       "'tracking' constant-rate ramp, 'star' a star's track on axis (astropy, offline)",
        choices=('sine', 'slope', 'tracking', 'star')),
     _p('sine_amplitude_arcsec', CONTROLLER, 10.0, 'sine reference amplitude', 'arcsec',
        lo=-1.0e6, hi=1.0e6),
@@ -290,8 +300,6 @@ PARAMS = (
        "'zenith_pass' (a star culminating 1 deg from the zenith mid-run)"),
     _p('star_start_utc', CONTROLLER, '2026-12-16T13:00:00',
        "reference 'star': UTC instant of t = 0, ISO 8601"),
-    _p('star_axis', CONTROLLER, 'azimuth', "reference 'star': the axis the mount model drives",
-       choices=('azimuth', 'altitude')),
     _p('star_refraction', CONTROLLER, False,
        "reference 'star': atmospheric refraction in the altitude (standard atmosphere)"),
     _p('star_step_s', CONTROLLER, 1.0,
@@ -313,6 +321,9 @@ PARAMS = (
     _p('mount_max_accel_deg_s2', CONTROLLER, 0.5,
        'acceleration limit of either axis: a star track that needs more is refused',
        'deg/s^2', hi=100.0, **_POS),
+    _p('mount_max_altitude_deg', CONTROLLER, 90.0,
+       'highest altitude the mount points at: a star track that goes higher is refused',
+       'deg', lo=1.0, hi=90.0),
     _p('mount_min_altitude_deg', CONTROLLER, 10.0,
        'lowest altitude the mount points at: a star track that goes lower is refused', 'deg',
        lo=0.0, hi=89.0),
@@ -417,18 +428,62 @@ def check_star(values):
         raise ConfigError("parameter 'star_start_utc' must be an ISO 8601 UTC instant "
                           f"(e.g. 2026-12-16T13:00:00), got {values['star_start_utc']!r}") from None
 
+#: the axes of the mount, and the parameters each may set for itself
+#: (``altitude.J_load`` in a flat dict, ``altitude: {J_load: ...}`` in a file)
+AXES = ('azimuth', 'altitude')
+AXIS_PARAMS = frozenset((
+    'J_load', 'gear_ratio', 'J_motor', 'Kt', 'Ke', 'R', 'L', 'voltage_limit',
+    'position_noise_arcsec', 'velocity_noise_arcsec_s', 'friction_enabled', 'Fc', 'Fs',
+    'stribeck_velocity', 'sigma0', 'sigma1', 'sigma2', 'wind_enabled', 'wind_constant_torque',
+    'wind_gust_amplitude', 'wind_hold_s', 'cogging_amplitude', 'cogging_periods',
+    'altitude_unbalance_nm', 'altitude_start_deg', 'process_noise', 'controller',
+    'baseline_tuning', 'hosm_law', 'hosm_gain', 'hosm_beta1', 'hosm_beta2'))
+
+
+def axis_key(key, val):
+    """(``'altitude.J_load'``, validated value) of a per-axis key, or ConfigError."""
+    axis, _, name = key.partition('.')
+    if axis not in AXES or name not in AXIS_PARAMS:
+        raise ConfigError(f"unknown parameter '{key}' (per-axis: AXIS.NAME with AXIS one of "
+                          f"{', '.join(AXES)} and NAME one of {', '.join(sorted(AXIS_PARAMS))})")
+    try:
+        return key, SCHEMA[name].validate(val)
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace(f"'{name}'", f"'{key}'", 1)) from None
+
+
 class Scenario:
-    """A validated, complete set of parameter values (attribute access)."""
+    """A validated, complete set of parameter values (attribute access), and the
+    per-axis values (``altitude.NAME``) that :meth:`for_axis` applies."""
 
     def __init__(self, values=None, **overrides):
-        merged = defaults()
+        merged, per_axis = defaults(), {}
         for src in (values or {}), overrides:
             for key, val in src.items():
-                if key not in SCHEMA:
+                if '.' in key:
+                    per_axis.update([axis_key(key, val)])
+                elif key not in SCHEMA:
                     raise ConfigError(f"unknown parameter '{key}'")
-                merged[key] = SCHEMA[key].validate(val)
+                else:
+                    merged[key] = SCHEMA[key].validate(val)
         check_cross(merged)
         self._values = merged
+        self._per_axis = per_axis
+        for axis in {k.partition('.')[0] for k in per_axis}:
+            self.for_axis(axis)                  # each axis's set is checked too
+
+    def for_axis(self, axis):
+        """This scenario as the loop of ``axis`` runs it: its per-axis values applied."""
+        own = {k.partition('.')[2]: v for k, v in self._per_axis.items()
+               if k.partition('.')[0] == axis}
+        try:
+            return Scenario(self._values, **own, axis=axis)
+        except ConfigError as exc:
+            raise ConfigError(f'axis {axis}: {exc}') from None
+
+    def per_axis(self):
+        """The per-axis values, ``{'altitude.J_load': ...}``."""
+        return dict(self._per_axis)
 
     def __getattr__(self, name):
         try:
@@ -441,7 +496,7 @@ class Scenario:
 
     def replace(self, **overrides):
         """A new Scenario with some values changed (validated)."""
-        return Scenario(self._values, **overrides)
+        return Scenario({**self._values, **self._per_axis}, **overrides)
 
     # derived quantities ---------------------------------------------------
     @property
@@ -496,6 +551,9 @@ def parse_param_file(data):
         if not isinstance(params, dict):
             raise ConfigError(f"section '{section}': ros__parameters must be a mapping")
         for key, val in params.items():
+            if key in AXES and isinstance(val, dict):
+                flat.update(axis_key(f'{key}.{name}', v) for name, v in val.items())
+                continue
             if key not in SCHEMA:
                 raise ConfigError(f"unknown parameter '{key}' in section '{section}'")
             home = SCHEMA[key].section

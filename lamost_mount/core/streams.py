@@ -11,3 +11,9 @@ def make_rng(seed, stream):
     """Independent generator for one random source ('wind', 'encoder', ...)."""
     key = sum((i + 1) * ord(c) for i, c in enumerate(stream))
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), key])))
+
+
+def axis_rng(sc, stream):
+    """The generator of one random source of the scenario's axis: the azimuth
+    keeps the plain stream names, another axis prefixes its name ('altitude/wind')."""
+    return make_rng(sc.seed, stream if sc.axis == 'azimuth' else f'{sc.axis}/{stream}')

@@ -23,7 +23,7 @@ def sky_rows(duration, settle, seeds):
     rows = []
     for target, what in TARGETS:
         for axis in ('azimuth', 'altitude'):
-            base = Scenario(reference='star', star_target=target, star_axis=axis,
+            base = Scenario(reference='star', star_target=target, axis=axis,
                             duration_s=duration, settle_s=settle)
             print(f'  sky: {target}, {axis}', file=sys.stderr, flush=True)
             try:
@@ -31,6 +31,8 @@ def sky_rows(duration, settle, seeds):
             except ConfigError as exc:
                 rows.append({'target': target, 'what': what, 'axis': axis, 'refused': str(exc)})
                 continue
+            if axis == 'altitude':                # the unbalance torque at the real altitude
+                base = base.replace(altitude_start_deg=math.degrees(sky.altitude.origin))
             row = {'target': target, 'what': what, 'axis': axis,
                    'peak_rate_deg_s': math.degrees(sky.peak_rate[axis]),
                    'start_deg': math.degrees(getattr(sky, axis).origin) % 360.0}

@@ -22,6 +22,8 @@ def add_scenario_options(ap):
     ap.add_argument('--target', help="reference 'star': a catalogue name, 'RA,DEC' [deg] "
                     "or 'zenith_pass' (parameter star_target)")
     ap.add_argument('--start', help="reference 'star': UTC start, ISO 8601 (star_start_utc)")
+    ap.add_argument('--axis', choices=('azimuth', 'altitude'),
+                    help='the mount axis the loop drives (parameter axis)')
     ap.add_argument('--duration', type=float, help='simulated seconds')
     ap.add_argument('--settle', type=float, help='score from this time on [s]')
     ap.add_argument('--rate', type=float, help='sample rate [Hz]')
@@ -50,7 +52,8 @@ def scenario_from_args(args):
     for key, val in (('reference', args.reference if args.reference != 'both' else None),
                      ('duration_s', args.duration), ('rate_hz', args.rate),
                      ('seed', args.seed), ('settle_s', args.settle),
-                     ('star_target', args.target), ('star_start_utc', args.start)):
+                     ('star_target', args.target), ('star_start_utc', args.start),
+                     ('axis', args.axis)):
         if val is not None:
             over[key] = val
     return load_scenario(args.config or default_config_path(), **over)
@@ -61,14 +64,20 @@ def references(args, sc):
     return ['sine', 'slope'] if args.reference == 'both' else [sc.reference]
 
 
-def star_reference(sc, ref):
-    """The star track of a 'star' run, described on stdout (None otherwise)."""
+def star_run(sc, ref):
+    """(scenario, reference object) of a run of reference ``ref``: for 'star' the
+    track of the scenario's axis, described on stdout, and for the altitude axis
+    the plant's start altitude set from it; else (sc, None)."""
     if ref != 'star':
-        return None
+        return sc, None
+    import math
     from ..core.sky.reference import describe, sky_of
     sky = sky_of(sc)
     print(describe(sky, sc))
-    return getattr(sky, sc.star_axis)
+    track = getattr(sky, sc.axis)
+    if sc.axis == 'altitude':
+        sc = sc.replace(altitude_start_deg=min(90.0, max(0.0, math.degrees(track.origin))))
+    return sc, track
 
 
 def load_scenario(path=None, **overrides):

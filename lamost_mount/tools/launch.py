@@ -12,7 +12,7 @@ import shlex
 import sys
 
 from ..core.config import ConfigError
-from .cli import references, scenario_from_args, scenario_parser, star_reference, write_json
+from .cli import references, scenario_from_args, scenario_parser, star_run, write_json
 from ..ros.scheduling import CPUS_ENV, SCHED_ENV
 from .graph import LAYOUTS, NODES, STOP, run_graph, stop_on_signals
 
@@ -135,13 +135,13 @@ def main(argv=None):
     refs = references(args, sc)
     results = []
     for ref in refs:
-        try:
-            star_reference(sc, ref)          # a star track the mount cannot follow: refused
+        try:                                  # a star track the mount cannot follow: refused
+            run_sc, _ = star_run(sc.replace(reference=ref), ref)
         except ConfigError as exc:
             print(f'lamost-mount-launch: {exc}', file=sys.stderr)
             return 2
         try:
-            m = run_graph(sc.replace(reference=ref), domain_id=args.domain_id,
+            m = run_graph(run_sc, domain_id=args.domain_id,
                           progress=not args.quiet, layout=args.layout,
                           container=args.container,
                           record=record_path(args.record, ref, refs), plot=args.plot,

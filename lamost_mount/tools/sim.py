@@ -1,6 +1,7 @@
 """lamost-mount-sim: the offline simulator (one process, no ROS) on a scenario.
 
     lamost-mount-sim --reference both --duration 20 --json out.json [--plot DIR]
+    lamost-mount-sim --reference star --target Capella --axes azimuth,altitude
 
 Runs the servo loop of core/loop/servo.py and prints the metrics per reference.
 """
@@ -8,11 +9,11 @@ import sys
 
 from ..core.config import ConfigError
 from ..core.loop.servo import simulate
-from .cli import references, scenario_from_args, scenario_parser, star_reference, write_json
+from .cli import references, scenario_from_args, scenario_parser, star_run, write_json
 
 
 def format_summary(m):
-    return (f"{m['reference']:>8s} {m['rate_hz']:.0f} Hz seed {m['seed']}: "
+    return (f"{m['reference']:>8s} {m['axis']} {m['rate_hz']:.0f} Hz seed {m['seed']}: "
             f"position error RMS {m['position_error_rms_arcsec']:.5f}\" "
             f"max {m['position_error_max_arcsec']:.5f}\" (t >= {m['settle_s']:g} s); "
             f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, "
@@ -22,9 +23,14 @@ def format_summary(m):
 
 
 def main(argv=None):
-    args = scenario_parser('lamost-mount-sim', __doc__.split('\n')[0]).parse_args(argv)
+    ap = scenario_parser('lamost-mount-sim', __doc__.split('\n')[0])
+    ap.add_argument('--axes', help="the mount's axes, each its own loop, e.g. "
+                    "'azimuth,altitude' (default: the parameter axis)")
+    args = ap.parse_args(argv)
     try:
         sc = scenario_from_args(args)
+        axes = args.axes.split(',') if args.axes else [sc.axis]
+        scenarios = {axis: sc.for_axis(axis) for axis in axes}
     except ConfigError as exc:
         print(f'lamost-mount-sim: {exc}', file=sys.stderr)
         return 2
@@ -36,16 +42,18 @@ def main(argv=None):
 
     results, traces = [], {}
     for ref in references(args, sc):
-        try:
-            m, traces[ref] = simulate(sc.replace(reference=ref), progress=progress,
-                                      reference_obj=star_reference(sc, ref))
-        except ConfigError as exc:
-            print(f'lamost-mount-sim: {exc}', file=sys.stderr)
-            return 2
-        if not args.quiet:
-            print(file=sys.stderr)
-        print(format_summary(m))
-        results.append(m)
+        for axis, sc_axis in scenarios.items():
+            try:
+                run_sc, track = star_run(sc_axis.replace(reference=ref), ref)
+                m, tr = simulate(run_sc, progress=progress, reference_obj=track)
+            except ConfigError as exc:
+                print(f'lamost-mount-sim: {exc}', file=sys.stderr)
+                return 2
+            traces.setdefault(ref, tr)          # the figures show the first axis
+            if not args.quiet:
+                print(file=sys.stderr)
+            print(format_summary(m))
+            results.append(m)
     if args.plot:
         from .plot import write_all
         for path in write_all(sc, args.plot, traces):

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from lamost_mount.tools import bench
+from lamost_mount.core.metrics import copper_loss, torque_ripple
+from lamost_mount.tools import bench, sweep
 from lamost_mount.core.config import Scenario
 
 
@@ -10,17 +11,17 @@ def test_torque_ripple_and_copper_loss_formulas():
     t = np.arange(0, 1.0, 1e-3)
     tr = {'t': t, 'torque': 5.0 + 2.0 * np.sign(np.sin(2 * np.pi * 250 * t))}
     # a 250 Hz square wave of amplitude 2 about a 20 ms mean of 5: ripple 2 N*m RMS
-    assert bench.torque_ripple(tr, 0.1) == pytest.approx(2.0, rel=0.02)
+    assert torque_ripple(tr, 0.1) == pytest.approx(2.0, rel=0.02)
     sc = Scenario()
     # mean R (T/Kt)^2 = 2 * mean((5 +- 2)^2) / 100 = 2 * (25 + 4) / 100
-    assert bench.copper_loss(tr, sc, 0.1) == pytest.approx(0.58, rel=0.02)
+    assert copper_loss(tr, sc, 0.1) == pytest.approx(0.58, rel=0.02)
 
 
 def test_cells_are_reproducible_and_the_table_renders():
-    sc = Scenario(duration_s=2.0, settle_s=1.0, controller='pid')
-    a, b = bench.run_cell(sc, 'sine'), bench.run_cell(sc, 'sine')
+    job = (0, {'duration_s': 2.0, 'settle_s': 1.0, 'controller': 'pid'}, 1, 'sine')
+    a, b = sweep.run_one(job), sweep.run_one(job)
     assert a == b
-    agg = bench.aggregate([a, b])
+    agg = bench.aggregate([{k: float(a[col]) for k, col in bench.CELL.items()}] * 2)
     row = {'reference': 'sine', 'rate_hz': 1000.0, 'noise_arcsec': 0.001, 'agg': agg}
     results = {'meta': {'date': 'd', 'machine': 'm', 'setting': 'quick', 'duration_s': 2,
                         'settle_s': 1, 'seeds': [1]},

@@ -20,7 +20,7 @@ samples in sampled time: :func:`delay_steps`.
 from collections import deque
 import time
 
-from ..streams import make_rng
+from ..streams import axis_rng
 
 
 def delay_steps(delay_s, rate_hz):
@@ -57,7 +57,7 @@ class LossyLink:
         if path == 'command':
             d += sc.command_delay_steps
             fill = 0.0
-        return cls(p, d, make_rng(sc.seed, f'{path}_link') if p > 0 else None, fill)
+        return cls(p, d, axis_rng(sc, f'{path}_link') if p > 0 else None, fill)
 
     @property
     def active(self):

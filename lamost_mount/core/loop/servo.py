@@ -139,6 +139,7 @@ def simulate(sc, reference=None, duration=None, progress=None, controller=None,
                         tr['accel'], tr['acc_hat'], tr['voltage'], sc.settle_s)
     m.update({
         'reference': reference or sc.reference,
+        'axis': sc.axis,
         'controller': sc.controller,
         'rate_hz': sc.rate_hz,
         'duration_s': duration,

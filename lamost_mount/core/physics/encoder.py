@@ -5,7 +5,7 @@ n_v ~ N(0, sigma_v^2), Q an optional quantiser of step ``resolution`` [rad].
 """
 import numpy as np
 
-from ..streams import make_rng
+from ..streams import axis_rng
 from ..units import arcsec_to_rad
 
 
@@ -23,7 +23,7 @@ class Encoder:
     @classmethod
     def from_scenario(cls, sc):
         """The encoder of a scenario, on its own 'encoder' random stream."""
-        return cls(sc.position_noise, sc.velocity_noise, make_rng(sc.seed, 'encoder'),
+        return cls(sc.position_noise, sc.velocity_noise, axis_rng(sc, 'encoder'),
                    arcsec_to_rad(sc.encoder_resolution_arcsec))
 
     def measure(self, theta, omega):

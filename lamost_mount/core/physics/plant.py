@@ -1,4 +1,4 @@
-"""The azimuth mount: DC motor, friction drive, LuGre friction, wind (paper Eq. 4).
+"""One mount axis: DC motor, friction drive, LuGre friction, wind (paper Eq. 4).
 
 State x = [theta, omega, T, z, E_R]:
 
@@ -23,7 +23,9 @@ on that structure and d carries the spring torque instead:
 d = (F + k (theta - theta_s) + c (omega - omega_s)) / N + Delta.
 
 with friction and wind acting on the load and Delta the unmodeled dynamics,
-here motor cogging Delta = A_cog sin(n_cog N theta) [N*m]. The third line is
+here motor cogging Delta = A_cog sin(n_cog N theta) [N*m]. The altitude axis
+adds the torque of a residual unbalance, -m g r cos(alt0 + theta) on the load
+(alt0 the altitude at theta = 0): d += m g r cos(alt0 + theta) / N. The third line is
 the armature L i' = u - R i - Ke N omega multiplied by Kt.
 
 Integration: fixed-step RK4 with ``substeps`` sub-steps per call of
@@ -34,7 +36,7 @@ each step). Plain Python floats: ``python bench/bench_core.py`` times one step.
 from collections import namedtuple
 import math
 
-from ..streams import make_rng
+from ..streams import axis_rng
 from ..units import arcsec_to_rad
 from .friction import LuGreFriction
 from .wind import WindTorque
@@ -44,12 +46,12 @@ PlantTruth = namedtuple('PlantTruth', 't theta omega accel torque current distur
 
 
 class MountPlant:
-    """One azimuth axis of the mount; integrate with :meth:`step`."""
+    """One axis of the mount; integrate with :meth:`step`."""
 
     def __init__(self, J_load, gear_ratio, J_motor, Kt, Ke, R, L, voltage_limit,
                  friction=None, wind=None, cogging_amplitude=0.0, cogging_periods=36,
                  substeps=10, theta0=0.0, mode_hz=0.0, mode_fraction=0.3,
-                 mode_damping=0.02, voltage_rate_limit=0.0):
+                 mode_damping=0.02, voltage_rate_limit=0.0, unbalance=0.0, alt0=0.0):
         for name, val in (('J_load', J_load), ('gear_ratio', gear_ratio), ('Kt', Kt),
                           ('Ke', Ke), ('R', R), ('L', L), ('voltage_limit', voltage_limit)):
             if not (math.isfinite(val) and val > 0):
@@ -77,6 +79,7 @@ class MountPlant:
         self.wind = wind
         self.cog_amp = float(cogging_amplitude)
         self.cog_k = float(cogging_periods) * self.N
+        self.unbalance, self.alt0 = float(unbalance), float(alt0)      # m g r [N*m], rad
         self.substeps = int(substeps)
         # state
         self.t = 0.0
@@ -93,7 +96,7 @@ class MountPlant:
             friction = LuGreFriction(sc.Fc, sc.Fs, sc.stribeck_velocity, sc.sigma0,
                                      sc.sigma1, sc.sigma2)
         wind = WindTorque(sc.wind_constant_torque, sc.wind_gust_amplitude, sc.wind_hold_s,
-                          make_rng(sc.seed, 'wind'), enabled=sc.wind_enabled)
+                          axis_rng(sc, 'wind'), enabled=sc.wind_enabled)
         # the nominal values are the observer's model; mismatch_* make the plant differ
         return cls(sc.J_load * sc.mismatch_J, sc.gear_ratio, sc.J_motor * sc.mismatch_J,
                    sc.Kt * sc.mismatch_Kt, sc.Ke * sc.mismatch_Kt, sc.R * sc.mismatch_R, sc.L,
@@ -103,7 +106,9 @@ class MountPlant:
                    theta0=arcsec_to_rad(sc.initial_position_arcsec),
                    mode_hz=sc.structural_mode_hz, mode_fraction=sc.structural_mode_fraction,
                    mode_damping=sc.structural_mode_damping,
-                   voltage_rate_limit=sc.voltage_rate_limit)
+                   voltage_rate_limit=sc.voltage_rate_limit,
+                   unbalance=sc.altitude_unbalance_nm if sc.axis == 'altitude' else 0.0,
+                   alt0=math.radians(sc.altitude_start_deg))
 
     # ------------------------------------------------------------------
     def _deriv(self, theta, omega, T, z, u, t_wind, extra=0.0):
@@ -118,6 +123,8 @@ class MountPlant:
         d = (F + t_wind + extra) / self.N
         if self.cog_amp:
             d += self.cog_amp * math.sin(self.cog_k * theta)
+        if self.unbalance:
+            d += self.unbalance * math.cos(self.alt0 + theta) / self.N
         L = self.L
         i = T / self.Kt
         return (omega,

@@ -1,8 +1,9 @@
 """The star-tracking reference of a scenario (``reference: star``).
 
 The track of ``star_target`` from the site, starting at ``star_start_utc`` for
-the run's duration, on the axis ``star_axis``. Refused (ConfigError naming the
-parameter) when the star is below ``mount_min_altitude_deg`` at some instant,
+the run's duration, on the axis ``axis``. Refused (ConfigError naming the
+parameter) when the star leaves [``mount_min_altitude_deg``,
+``mount_max_altitude_deg``] at some instant,
 or when either axis needs more than ``mount_max_rate_deg_s`` or
 ``mount_max_accel_deg_s2``.
 """
@@ -72,11 +73,15 @@ def sky_of(sc):
 
 def check_limits(sc, sky):
     """Refuse a track the mount cannot follow (parameter named, values given)."""
-    low = math.degrees(sky.altitude_range[0])
+    low, high = (math.degrees(a) for a in sky.altitude_range)
     if low < sc.mount_min_altitude_deg:
         raise ConfigError(f"parameter 'star_target': {sky.name} is at {low:.2f} deg altitude "
                           f'during the run from {sc.star_start_utc}, below '
                           f'mount_min_altitude_deg = {sc.mount_min_altitude_deg!r}')
+    if high > sc.mount_max_altitude_deg:
+        raise ConfigError(f"parameter 'star_target': {sky.name} reaches {high:.2f} deg "
+                          f'altitude during the run from {sc.star_start_utc}, above '
+                          f'mount_max_altitude_deg = {sc.mount_max_altitude_deg!r}')
     for axis in ('azimuth', 'altitude'):
         rate, accel = math.degrees(sky.peak_rate[axis]), math.degrees(sky.peak_accel[axis])
         if rate > sc.mount_max_rate_deg_s:
@@ -91,7 +96,7 @@ def check_limits(sc, sky):
 def star_reference(sc):
     """The reference object (``derivatives(t)``) of the scenario's star axis."""
     sky = sky_of(sc)
-    return getattr(sky, sc.star_axis)
+    return getattr(sky, sc.axis)
 
 
 def culmination_rate(dec_deg, zenith_distance_rad):
@@ -108,4 +113,4 @@ def describe(sky, sc):
                 f'{math.degrees(sky.peak_accel[name]):.3g} deg/s^2')
     return (f'star track: {sky.name} (RA {sky.ra_deg:.5f}, Dec {sky.dec_deg:.5f} deg) from '
             f'{sc.site} at {sc.star_start_utc} UTC for {sc.duration_s:g} s; '
-            f'{axis("azimuth")}; {axis("altitude")}; driven axis {sc.star_axis}')
+            f'{axis("azimuth")}; {axis("altitude")}; driven axis {sc.axis}')
