@@ -8,3 +8,4 @@ grid:
   process_noise: [0.3, 3.0, 30.0]
 seeds: 20
 references: [sine]
+pareto_by: [hosm_law]

@@ -17,6 +17,7 @@ A spec (YAML):
       params: {process_noise: {log: [0.3, 30.0]}, hosm_beta2: [1.5, 3.0]}
     seeds: 20                                  # or a list: [1, 2, 3]
     references: [sine, slope]
+    pareto_by: [hosm_law]                      # one Pareto front per law (and reference)
 
 Every run is validated before any starts (a bad value is refused by name). By
 default a local Dask cluster with one worker process per core runs them;
@@ -24,8 +25,9 @@ default a local Dask cluster with one worker process per core runs them;
 a worker that dies; the sweep says so. Writes DIR/runs.csv (one row per run:
 parameters, seed, reference, every metric), DIR/summary.csv (per cell: median
 and 5-95 % band of every metric, Pareto front of RMS error against torque
-ripple per reference) and with --plot DIR/pareto.png. The rows equal a serial
-run's bit for bit (same seeds, same code).
+ripple per reference and ``pareto_by`` values) and with --plot DIR/pareto.png.
+The rows equal a serial run's bit for bit (same seeds, same code).
+``--summary-only`` summarises an existing DIR/runs.csv again.
 """
 import argparse
 import csv
@@ -41,7 +43,7 @@ from ..core.config import SCHEMA, ConfigError, Scenario
 from ..core.loop.servo import simulate
 from ..core.metrics import copper_loss, torque_ripple
 
-SPEC_KEYS = {'name', 'base', 'grid', 'random', 'seeds', 'references'}
+SPEC_KEYS = {'name', 'base', 'grid', 'random', 'seeds', 'references', 'pareto_by'}
 PARETO = ('position_error_rms_arcsec', 'torque_ripple_nm')
 
 
@@ -173,9 +175,10 @@ def note_lost(client, workers, lost):
     return now
 
 
-def summarise(rows):
+def summarise(rows, by=()):
     """Per (cell, reference): median and 5/95 % of every metric, and whether the cell
-    is on the Pareto front of RMS error against torque ripple (per reference)."""
+    is on the Pareto front of RMS error against torque ripple (per reference and
+    values of the parameters ``by``)."""
     groups = {}
     for r in rows:
         groups.setdefault((r['cell'], r['reference']), []).append(r)
@@ -189,7 +192,7 @@ def summarise(rows):
             s[f'{k}_median'] = float(np.median(vals))
             s[f'{k}_p5'], s[f'{k}_p95'] = (float(np.percentile(vals, q)) for q in (5, 95))
         out.append(s)
-    mark_pareto(out)
+    mark_pareto(out, by)
     return out
 
 
@@ -198,12 +201,18 @@ def metric_names(rows):
     return [k for k in rows[0] if k not in SCHEMA and k not in ('cell', 'seed', 'reference')]
 
 
-def mark_pareto(summary):
-    """pareto = True where no other cell of the same reference has both a lower
+def front_of(s, by=()):
+    """The Pareto group of a summary row: its reference and ``by`` values."""
+    return (s['reference'],) + tuple(s.get(k) for k in by)
+
+
+def mark_pareto(summary, by=()):
+    """pareto = True where no other cell of the same group has both a lower
     median RMS error and a lower median torque ripple."""
     x, y = (f'{k}_median' for k in PARETO)
     for s in summary:
-        s['pareto'] = not any(o is not s and o['reference'] == s['reference']
+        g = front_of(s, by)
+        s['pareto'] = not any(o is not s and front_of(o, by) == g
                               and o[x] <= s[x] and o[y] <= s[y]
                               and (o[x] < s[x] or o[y] < s[y]) for o in summary)
 
@@ -216,18 +225,33 @@ def write_csv(path, rows):
         w.writerows(rows)
 
 
-def plot_pareto(path, summary):
-    """RMS error against torque ripple per cell, the Pareto front joined."""
+def read_csv(path):
+    """(rows, []) of a runs.csv, numbers as numbers."""
+    def value(text):
+        for kind in (int, float):
+            try:
+                return kind(text)
+            except ValueError:
+                pass
+        return {'True': True, 'False': False}.get(text, text)
+    with open(path, newline='', encoding='utf-8') as fh:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(fh)], []
+
+
+def plot_pareto(path, summary, by=()):
+    """RMS error against torque ripple per cell, each group's Pareto front joined."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     x, y = (f'{k}_median' for k in PARETO)
     fig, ax = plt.subplots(figsize=(6, 4))
-    for ref in sorted({s['reference'] for s in summary}):
-        pts = [s for s in summary if s['reference'] == ref]
-        ax.scatter([s[y] for s in pts], [s[x] for s in pts], s=12, label=ref)
+    for group in sorted({front_of(s, by) for s in summary}, key=str):
+        pts = [s for s in summary if front_of(s, by) == group]
+        dots = ax.scatter([s[y] for s in pts], [s[x] for s in pts], s=12,
+                          label=', '.join(str(g) for g in group))
         front = sorted((s for s in pts if s['pareto']), key=lambda s: s[y])
-        ax.plot([s[y] for s in front], [s[x] for s in front], '-')
+        ax.plot([s[y] for s in front], [s[x] for s in front], '-',
+                color=dots.get_facecolor()[0])
     ax.set_xlabel('torque ripple [N·m]')
     ax.set_ylabel('position error RMS [arcsec]')
     ax.legend()
@@ -241,6 +265,8 @@ def build_parser():
     ap.add_argument('spec', help='sweep spec (YAML)')
     ap.add_argument('--out', help='output folder (default: sweeps/<name>)')
     ap.add_argument('--plot', action='store_true', help='also write pareto.png')
+    ap.add_argument('--summary-only', action='store_true',
+                    help='no runs: summarise the runs.csv in --out again')
     return add_executor_options(ap)
 
 
@@ -280,13 +306,17 @@ def main(argv=None):
     os.makedirs(out, exist_ok=True)
     where = 'serial' if args.serial else (args.scheduler or f'local cluster, {args.workers} '
                                           'workers')
-    print(f'{len(jobs)} runs ({where})', file=sys.stderr, flush=True)
-    rows, lost = execute(jobs, args)
-    summary = summarise(rows)
-    write_csv(os.path.join(out, 'runs.csv'), rows)
+    if not args.summary_only:
+        print(f'{len(jobs)} runs ({where})', file=sys.stderr, flush=True)
+    runs_csv = os.path.join(out, 'runs.csv')
+    rows, lost = read_csv(runs_csv) if args.summary_only else execute(jobs, args)
+    by = spec.get('pareto_by') or ()
+    summary = summarise(rows, by)
+    if not args.summary_only:
+        write_csv(runs_csv, rows)
     write_csv(os.path.join(out, 'summary.csv'), summary)
     if args.plot:
-        plot_pareto(os.path.join(out, 'pareto.png'), summary)
+        plot_pareto(os.path.join(out, 'pareto.png'), summary, by)
     if lost:
         print(f'{len(lost)} worker(s) lost during the sweep ({", ".join(lost)}); Dask '
               'rescheduled their runs: every run completed', flush=True)

@@ -58,6 +58,23 @@ def test_summary_bands_and_pareto_front():
         assert best['pareto']
 
 
+def test_pareto_by_a_parameter_and_summary_from_the_csv(tmp_path):
+    spec = dict(SPEC, random=None, grid={'hosm_gain': [18.0, 24.0],
+                                         'hosm_law': ['levant', 'quasi_continuous']},
+                seeds=1, references=['sine'], pareto_by=['hosm_law'])
+    out = tmp_path / 'out'
+    assert sweep.main([write_spec(tmp_path, spec), '--serial', '--quiet', '--out',
+                       str(out)]) == 0
+    first = (out / 'summary.csv').read_text()
+    rows, _ = sweep.read_csv(str(out / 'runs.csv'))
+    for law in ('levant', 'quasi_continuous'):      # one front per law
+        assert any(s['pareto'] for s in sweep.summarise(rows, ['hosm_law'])
+                   if s['hosm_law'] == law)
+    assert sweep.main([write_spec(tmp_path, spec), '--summary-only', '--out',
+                       str(out)]) == 0
+    assert (out / 'summary.csv').read_text() == first
+
+
 def test_local_dask_cluster_equals_the_serial_run(tmp_path):
     jobs = sweep.jobs_of(SPEC)
     serial, _ = sweep.run_serial(jobs, quiet=True)
