@@ -247,8 +247,9 @@ def main(argv=None):
         if part in parts and not STOP.is_set():
             if run is not None:
                 results[part] = run()
-            results.setdefault('measured', {})[part] = (f"{results['meta']['date']} on "
-                                                        f"{results['meta']['machine']}")
+            meta = results['meta']
+            results.setdefault('measured', {})[part] = (
+                f"{meta['date']} on {meta['machine']}, {meta['setting']} setting")
     if STOP.is_set():
         return 130
     print(write(results, args.out, args.doc))

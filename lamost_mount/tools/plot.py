@@ -109,6 +109,20 @@ def trace_figures(tr, reference, settle, out):
     return paths
 
 
+def star_figures(tr, axis, settle, out):
+    """A star track on one axis: position and velocity against the track, with the
+    tracking error below, as the paper's Figs. 5-8; returns the written paths."""
+    os.makedirs(out, exist_ok=True)
+    paths = []
+    for name, a, b, label in (('position', 'theta', 'ref', 'position [arcsec]'),
+                              ('velocity', 'omega', 'ref_vel', 'velocity [arcsec/s]')):
+        path = os.path.join(out, f'star_{axis}_{name}.png')
+        _pair(tr, settle, a, b, rad_to_arcsec(1.0), label, (f'{axis} {name}', 'star track'),
+              f'{axis} {name} on the star track (from its angle at t = 0)', path, error=True)
+        paths.append(path)
+    return paths
+
+
 def write_all(sc, out, traces=None, progress=None):
     """Every figure for scenario sc; traces: {reference: trace dict} or None (simulate)."""
     os.makedirs(out, exist_ok=True)

@@ -49,12 +49,16 @@ def main(argv=None):
             except ConfigError as exc:
                 print(f'lamost-mount-sim: {exc}', file=sys.stderr)
                 return 2
-            traces.setdefault(ref, tr)          # the figures show the first axis
+            traces.setdefault(ref, tr)          # the paper's figures: the first axis
+            if args.plot and ref == 'star':
+                from .plot import star_figures
+                for path in star_figures(tr, axis, run_sc.settle_s, args.plot):
+                    print(f'wrote {path}')
             if not args.quiet:
                 print(file=sys.stderr)
             print(format_summary(m))
             results.append(m)
-    if args.plot:
+    if args.plot and set(traces) - {'star'}:
         from .plot import write_all
         for path in write_all(sc, args.plot, traces):
             print(f'wrote {path}')

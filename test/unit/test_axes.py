@@ -63,17 +63,21 @@ def test_nested_per_axis_parameters_in_a_file_and_their_refusals():
         Scenario({'altitude.voltage_limit': 12.0})        # hosm_gain 24 > 12 V
 
 
-def test_two_axes_on_a_star_track_from_the_command_line():
+def test_two_axes_on_a_star_track_from_the_command_line(tmp_path):
     pytest.importorskip('astropy')
+    pytest.importorskip('matplotlib')
     p = subprocess.run([sys.executable, '-m', 'lamost_mount.tools.sim', '--reference', 'star',
                         '--target', 'Capella', '--axes', 'azimuth,altitude', '--duration', '2',
-                        '--settle', '1', '--quiet'], capture_output=True, text=True, timeout=300)
+                        '--settle', '1', '--quiet', '--plot', str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     lines = [ln for ln in p.stdout.splitlines() if 'position error RMS' in ln]
     assert [ln.split()[1] for ln in lines] == ['azimuth', 'altitude']
     for ln in lines:
         rms = float(ln.split('RMS ')[1].split('"')[0])
         assert rms < 0.05, ln
+    assert sorted(f.name for f in tmp_path.iterdir()) == [
+        f'star_{a}_{q}.png' for a in ('altitude', 'azimuth') for q in ('position', 'velocity')]
 
 
 def test_a_track_above_the_altitude_limit_is_refused():
