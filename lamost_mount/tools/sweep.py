@@ -45,6 +45,7 @@ from ..core.metrics import copper_loss, torque_ripple
 
 SPEC_KEYS = {'name', 'base', 'grid', 'random', 'seeds', 'references', 'pareto_by'}
 PARETO = ('position_error_rms_arcsec', 'torque_ripple_nm')
+POLL_S = 0.05                 # how often a Dask sweep looks for results and a stop
 
 
 def load_spec(path):
@@ -151,15 +152,21 @@ def run_dask(jobs, client, quiet=False, on_result=None, stop=None):
                for i, job in enumerate(jobs)]
     index = {f.key: i for i, f in enumerate(futures)}
     rows, lost, bar = [None] * len(jobs), [], Progress(len(jobs), quiet)
-    for fut in as_completed(futures):
-        if stop is not None and stop():
+    ready = as_completed(futures)
+    while not ready.is_empty():
+        if stop is not None and stop():          # polled: a stop never waits for a run
             client.cancel(futures)
             return None, lost
-        rows[index[fut.key]] = fut.result()
-        workers |= note_lost(client, workers, lost)
-        bar.step()
-        if on_result is not None:
-            on_result(bar.done)
+        batch = ready.next_batch(block=False)
+        if not batch:
+            time.sleep(POLL_S)
+            continue
+        for fut in batch:
+            rows[index[fut.key]] = fut.result()
+            workers |= note_lost(client, workers, lost)
+            bar.step()
+            if on_result is not None:
+                on_result(bar.done)
     note_lost(client, workers, lost)
     return rows, lost
 

@@ -86,6 +86,19 @@ def test_local_dask_cluster_equals_the_serial_run(tmp_path):
     assert rows == serial
 
 
+def test_a_stop_request_ends_a_dask_sweep_without_waiting_for_its_runs():
+    jobs = sweep.jobs_of(dict(SPEC, base={'duration_s': 150.0, 'settle_s': 1.0}, random=None,
+                              seeds=1, references=['sine']))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        t0 = time.monotonic()
+        rows, _ = sweep.run_dask(jobs, client, quiet=True,
+                                 stop=lambda: time.monotonic() - t0 > 1.0)
+        assert rows is None
+        assert time.monotonic() - t0 < 10.0          # a 150 s run (> 10 s here) is not waited for
+
+
 #: the dask command of this environment (``dask scheduler`` / ``dask worker``)
 DASK = [os.path.join(os.path.dirname(sys.executable), 'dask')]
 
