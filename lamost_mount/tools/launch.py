@@ -14,7 +14,7 @@ import sys
 from ..core.config import ConfigError
 from .cli import references, scenario_from_args, scenario_parser, star_run, write_json
 from ..ros.scheduling import CPUS_ENV, SCHED_ENV
-from .graph import LAYOUTS, NODES, STOP, run_graph, stop_on_signals
+from .graph import LAYOUTS, NODES, STOP, pick_domain_id, run_graph, stop_on_signals
 
 
 def format_graph_summary(m):
@@ -68,6 +68,9 @@ def build_parser():
     ap.add_argument('--cpus', action='append', default=[], metavar='PROCESS=CPUS',
                     help="pin a process (plant, servo, observer, controller, container, or "
                          "'*') to CPUs, e.g. plant=0 servo=1; repeatable")
+    ap.add_argument('--foxglove', nargs='?', type=int, const=8765, metavar='PORT',
+                    help='serve every topic live to Foxglove Studio on ws://127.0.0.1:PORT '
+                         '(default 8765; lamost-mount-foxglove beside the graph)')
     return ap
 
 
@@ -119,6 +122,19 @@ def record_path(record, ref, refs):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    view = None
+    if args.foxglove is not None:         # the live view, a child on the graph's domain
+        from . import foxglove_view
+        args.domain_id = pick_domain_id(args.domain_id)
+        view = foxglove_view.spawn_view(args.foxglove, args.domain_id)
+    try:
+        return launch(args)
+    finally:
+        if view is not None:
+            foxglove_view.stop_view(view)
+
+
+def launch(args):
     extra = (['mode=' + args.mode] if args.mode else []) + (
         ['delay_compensation=true', f'delay_compensation_steps={args.delay_compensation}']
         if args.delay_compensation else [])
