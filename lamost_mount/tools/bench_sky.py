@@ -8,7 +8,7 @@ import numpy as np
 
 from ..core.config import ConfigError, Scenario
 from ..core.loop.servo import simulate
-from ..core.sky.reference import sky_of
+from ..core.sky.reference import on_track, sky_of
 from .graph import STOP, run_graph
 
 #: (target, what it stands for); start 2026-12-16T13:00:00 UTC, Xinglong
@@ -31,22 +31,21 @@ def sky_rows(duration, settle, seeds):
             except ConfigError as exc:
                 rows.append({'target': target, 'what': what, 'axis': axis, 'refused': str(exc)})
                 continue
-            if axis == 'altitude':                # the unbalance torque at the real altitude
-                base = base.replace(altitude_start_deg=math.degrees(sky.altitude.origin))
+            base, ref = on_track(base, sky)
             row = {'target': target, 'what': what, 'axis': axis,
                    'peak_rate_deg_s': math.degrees(sky.peak_rate[axis]),
-                   'start_deg': math.degrees(getattr(sky, axis).origin) % 360.0}
-            ref = getattr(sky, axis)
+                   'start_deg': math.degrees(ref.origin) % 360.0}
+            offline = {}
             for law, _ in CONTROLLERS:
-                runs = [simulate(base.replace(controller=law, seed=s), reference_obj=ref)[0]
-                        for s in seeds]
-                row[law] = {k: float(np.mean([m[f'position_error_{k}_arcsec'] for m in runs]))
-                            for k in ('rms', 'max')}
+                offline[law] = [simulate(base.replace(controller=law, seed=s),
+                                         reference_obj=ref)[0] for s in seeds]
+                row[law] = {k: float(np.mean([m[f'position_error_{k}_arcsec']
+                                              for m in offline[law]])) for k in ('rms', 'max')}
             if STOP.is_set():
                 return rows
-            m = run_graph(base.replace(seed=seeds[0]), progress=False)
-            off, _ = simulate(base.replace(seed=seeds[0]), reference_obj=ref)
+            m = run_graph(base.replace(controller='hosm', seed=seeds[0]), progress=False)
             row['graph_rms'] = m.get('position_error_rms_arcsec', float('nan'))
-            row['graph_equal'] = row['graph_rms'] == off['position_error_rms_arcsec']
+            row['graph_equal'] = (row['graph_rms'] ==
+                                  offline['hosm'][0]['position_error_rms_arcsec'])
             rows.append(row)
     return rows

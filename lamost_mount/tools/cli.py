@@ -70,14 +70,10 @@ def star_run(sc, ref):
     the plant's start altitude set from it; else (sc, None)."""
     if ref != 'star':
         return sc, None
-    import math
-    from ..core.sky.reference import describe, sky_of
+    from ..core.sky.reference import describe, on_track, sky_of
     sky = sky_of(sc)
     print(describe(sky, sc))
-    track = getattr(sky, sc.axis)
-    if sc.axis == 'altitude':
-        sc = sc.replace(altitude_start_deg=min(90.0, max(0.0, math.degrees(track.origin))))
-    return sc, track
+    return on_track(sc, sky)
 
 
 def load_scenario(path=None, **overrides):

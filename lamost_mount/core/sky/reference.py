@@ -93,6 +93,15 @@ def check_limits(sc, sky):
                               f'{sky.name} needs {accel:.4g} deg/s^2')
 
 
+def on_track(sc, sky):
+    """(scenario, track) of the scenario's axis on a star's track: for the altitude
+    axis the plant's start altitude is the track's (its unbalance torque)."""
+    track = getattr(sky, sc.axis)
+    if sc.axis == 'altitude':
+        sc = sc.replace(altitude_start_deg=min(90.0, max(0.0, math.degrees(track.origin))))
+    return sc, track
+
+
 def star_reference(sc):
     """The reference object (``derivatives(t)``) of the scenario's star axis."""
     sky = sky_of(sc)
