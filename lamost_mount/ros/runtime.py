@@ -112,6 +112,11 @@ class Runtime:
         self._subs, self._timers, self._services = [], [], []
         self._services_at = 0
 
+    def invalidate(self):
+        """The nodes' entities changed (also when their counts did not): rebuild the
+        wait sets before the next wait."""
+        self._shape = None
+
     def _refresh(self):
         """(Re)build the wait sets when the nodes' entities changed."""
         shape = tuple((len(n._subscriptions), len(n._timers), len(n._services))

@@ -24,8 +24,9 @@
 4. Faults in the graph: a node killed and restarted by the launcher (lockstep,
    each node; realtime 250 Hz, the controller) with the interruption and the
    tracking recovery time, and realtime 250 Hz with 10 % command loss + 2 ms.
-Also: star tracks per axis (bench_sky.py, part 'sky') and a user's controller
-node in realtime (part 'external').
+Also: star tracks per axis (bench_sky.py, part 'sky'), a user's controller
+node in realtime (part 'external') and the lockstep speed with a Foxglove live view
+whose client never reads against none (bench_view.py, part 'view').
 Writes bench/results.json and docs/results.md and shows progress. ``--only PART``
 runs some parts and keeps the others' figures from the results.json there (each
 part says when and where it was measured).
@@ -43,6 +44,7 @@ from ..core.loop.servo import simulate
 from .bench_tables import REFERENCE_ROW, markdown
 from .bench_sky import sky_rows
 from .bench_timing import external_rows, timing
+from .bench_view import view_rows
 from .cli import machine
 from .graph import STOP, run_graph, stop_on_signals
 from .sweep import add_executor_options, execute
@@ -61,7 +63,7 @@ ROWS = (
     ('boundary-layer SMC (robust)', {'controller': 'smc'}),
     ('PID (aggressive, PM < 10 deg)', {'controller': 'pid', 'baseline_tuning': 'aggressive'}),
 )
-PARTS = ('accuracy', 'sky', 'graph', 'timing', 'external', 'faults')
+PARTS = ('accuracy', 'sky', 'graph', 'timing', 'external', 'view', 'faults')
 ROBUSTNESS = (
     ('1 sample command delay', {'command_delay_steps': 1}),
     ('1 sample delay + compensation', {'command_delay_steps': 1,
@@ -224,7 +226,7 @@ def write(results, out, doc):
 def main(argv=None):
     args = build_parser().parse_args(argv)
     stop_on_signals()           # SIGINT / SIGTERM: the graph run in progress stops its nodes
-    parts = set(args.only or PARTS) - ({'graph', 'timing', 'external', 'faults'}
+    parts = set(args.only or PARTS) - ({'graph', 'timing', 'external', 'view', 'faults'}
                                        if args.no_graph else set())
     duration, settle = (6.0, 2.0) if args.quick else (20.0, 5.0)
     t0 = time.monotonic()
@@ -242,6 +244,7 @@ def main(argv=None):
              ('graph', lambda: graph_check(duration, settle)),
              ('timing', lambda: timing(duration if args.quick else 10.0)),
              ('external', lambda: external_rows(duration if args.quick else 10.0)),
+             ('view', lambda: view_rows(duration)),
              ('faults', graph_faults))
     for part, run in steps:
         if part in parts and not STOP.is_set():

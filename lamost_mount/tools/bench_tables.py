@@ -17,7 +17,7 @@ def markdown(results):
         lines += _accuracy(results['accuracy'], ref)
     lines += _robustness(results['robustness'])
     for key, section in (('sky', sky_table), ('timing', _timing), ('external', _external),
-                         ('graph', _graph), ('faults', _faults)):
+                         ('view', _view), ('graph', _graph), ('faults', _faults)):
         if results.get(key):
             lines += section(results[key])
     return '\n'.join(lines) + '\n'
@@ -82,6 +82,25 @@ def _external(rows):
     return ['', "**a user's controller** (examples/pid_controller.py in its own process, "
             "stock rclpy executor, in place of ours; servo layout: plant | observer)"
             ] + _run_rows(rows)
+
+
+def _view(part):
+    if part.get('failure'):
+        return ['', f"**live view**: FAILED: {part['failure']}"]
+    med = part['medians']
+    none = med.get('no view', float('nan'))
+    lines = ['', f"**live view** (lockstep 1 kHz, {part['layout']}, {part['duration_s']:g} s "
+             'runs in turns; the Foxglove view serving a WebSocket client that subscribes, '
+             'then never reads; the layout: ' + ', '.join(part['layout_topics']) + ')', '',
+             '| run | samples/s, each run | median | of no view | view CPU % |',
+             '|---|---|---|---|---|']
+    for label, m in med.items():
+        each = ', '.join(f"{r['samples_per_s']:.0f}" if r['samples_per_s'] else 'failed'
+                         for r in part['runs'] if r['run'] == label)
+        cpu = part.get('view_cpu_pct', {}).get(label)
+        lines.append(f"| {label} | {each} | {m:.0f} | {m / none:.3f} | "
+                     f"{'–' if cpu is None else f'{cpu:.0f}'} |")
+    return lines
 
 
 def _run_rows(rows):

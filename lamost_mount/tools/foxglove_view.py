@@ -2,17 +2,19 @@
 WebSocket protocol (Foxglove Studio: Open connection -> Foxglove WebSocket).
 
 An rclpy node in its own process, a reader only: it looks for the graph's topics
-every second (new ones are added), subscribes to each with ``raw=True`` and the QoS
-``lamost-mount-topics echo`` picks (reliable where every publisher is), but volatile
-and with a deeper history (the messages are taken in batches) and forwards the
-CDR bytes unchanged on a foxglove-sdk channel per topic with the rosbag2-style
-``ros2msg`` schema text (mcap_record.schema_text). One derived JSON channel,
+every second and advertises a foxglove-sdk channel for each new one, with the
+rosbag2-style ``ros2msg`` schema text (mcap_record.schema_text). As foxglove_bridge
+does, it subscribes to a topic (``raw=True``: best effort, volatile, a history deep
+enough for the batches it takes) only while a client watches its channel, and
+forwards the CDR bytes unchanged. One derived JSON channel,
 /mount/tracking_error_arcsec {t, error_arcsec}: truth minus reference position, as
 the recorder scores it, of every ``--every``-th truth sample (only those and their
-reference are decoded).
+reference are decoded; truth and reference are read while it is watched).
 
-It keeps off the servo loop's way: it runs in another process at a lower priority
-(``--nice``), never has the publishers replay their history, takes what came every
+It keeps off the servo loop's way: it runs in another process under SCHED_IDLE and
+niced (``--no-idle``, ``--nice``), reads nothing nobody watches, reads best effort
+(the publishers serve it no acknowledgements nor resends), never has them replay
+their history, takes what came every
 BATCH_S (a wait set, ros/runtime.py) and hands each message to foxglove-sdk, whose
 ``log`` never waits for a client: each client has a bounded queue
 (``message_backlog_size``, default 1024) and the oldest data message is dropped when
@@ -28,11 +30,12 @@ import signal
 import struct
 import subprocess
 import sys
+import threading
 import time
 
 from ..core.units import rad_to_arcsec
 from .mcap_record import schema_text
-from .topics import HIDDEN, echo_qos
+from .topics import HIDDEN
 
 DEFAULT_PORT = 8765
 DISCOVERY_S = 1.0       # look for new topics this often
@@ -106,24 +109,55 @@ class TrackingError:
             self.log({'t': stamp / 1e9, 'error_arcsec': rad_to_arcsec(theta - k)})
 
 
+class Demand:
+    """The foxglove server's listener: how many clients watch each topic."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.count = {}
+        self.changed = True
+
+    def on_subscribe(self, _client, channel):
+        with self.lock:
+            self.count[channel.topic] = self.count.get(channel.topic, 0) + 1
+            self.changed = True
+
+    def on_unsubscribe(self, _client, channel):
+        with self.lock:
+            self.count[channel.topic] = max(0, self.count.get(channel.topic, 0) - 1)
+            self.changed = True
+
+    def watched(self):
+        """The topics with a client, or None when nothing changed since the last call."""
+        with self.lock:
+            if not self.changed:
+                return None
+            self.changed = False
+            return {t for t, n in self.count.items() if n > 0}
+
+
 class LiveView:
-    """The node's subscriptions and the foxglove channels they feed."""
+    """The foxglove channels of the graph's topics and, for the ones a client watches
+    (and truth and reference while the tracking error is watched), the node's
+    subscriptions that feed them: as foxglove_bridge, a topic nobody watches costs the
+    graph nothing."""
 
     def __init__(self, node, every=10):
         import foxglove
 
         from ..ros.messages import TOPICS
         self.node = node
-        self.subs, self.skipped = {}, set()
+        self.topics, self.subs, self.skipped = {}, {}, set()
         self.error = TrackingError(foxglove.Channel(ERROR_TOPIC, schema=ERROR_SCHEMA).log,
                                    every)
         self.feeds = {TOPICS['truth']: self.error.on_truth,
                       TOPICS['reference']: self.error.on_reference}
+        self.watched = set()
 
     def discover(self):
-        """Subscribe to every topic with a publisher not served yet."""
+        """A channel for every topic with a publisher not advertised yet."""
         for name, types in self.node.get_topic_names_and_types():
-            if name in HIDDEN or name in self.subs or name in self.skipped:
+            if name in HIDDEN or name in self.topics or name in self.skipped:
                 continue
             infos = self.node.get_publishers_info_by_topic(name)
             if not infos:
@@ -131,15 +165,14 @@ class LiveView:
             if len(types) != 1:
                 self._skip(name, f'more than one type {types}')
                 continue
-            self.add(name, types[0], infos)
+            self.add(name, types[0])
 
     def _skip(self, name, why):
         self.skipped.add(name)
         print(f'lamost-mount-foxglove: not serving {name}: {why}', file=sys.stderr, flush=True)
 
-    def add(self, name, type_name, infos):
+    def add(self, name, type_name):
         import foxglove
-        from rclpy.qos import DurabilityPolicy
 
         from ..ros.messages import message_class
         try:
@@ -150,26 +183,45 @@ class LiveView:
             return
         channel = foxglove.Channel(name, message_encoding='cdr', schema=foxglove.Schema(
             name=type_name, encoding='ros2msg', data=schema))
-        qos = echo_qos(infos)                   # the publishers' reliability ...
-        qos.depth = DEPTH
-        qos.durability = DurabilityPolicy.VOLATILE   # ... but no replay of their history
+        self.topics[name] = (mtype, channel)
+
+    def follow(self, watched):
+        """Subscribe to what ``watched`` needs, unsubscribe from the rest; True if the
+        subscriptions changed."""
+        self.watched = set(watched)
+        need = {t for t in self.watched if t in self.topics}
+        if ERROR_TOPIC in self.watched:
+            need |= {t for t in self.feeds if t in self.topics}
+        gone, new = set(self.subs) - need, need - set(self.subs)
+        for name in gone:
+            self.node.destroy_subscription(self.subs.pop(name))
+        for name in new:
+            self.subscribe(name)
+        return bool(gone or new)
+
+    def subscribe(self, name):
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+        mtype, channel = self.topics[name]
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
+                         reliability=ReliabilityPolicy.BEST_EFFORT,  # no acknowledgements
+                         durability=DurabilityPolicy.VOLATILE)       # nor history replayed
         self.subs[name] = self.node.create_subscription(
-            mtype, name, self._callback(channel, self.feeds.get(name)), qos, raw=True)
+            mtype, name, self._callback(channel.log, self.feeds.get(name)), qos, raw=True)
 
     @staticmethod
-    def _callback(channel, feed):
-        log = channel.log
+    def _callback(log, feed):
         if feed is None:
             return log                          # the bytes as they came, nothing else
 
         def cb(data):
-            log(data)
+            log(data)                           # costs nothing while no client watches it
             feed(data)
         return cb
 
 
-def serve(node, context, stop, every=10):
-    """Discover and forward until a stop request (or the context's shutdown)."""
+def serve(node, context, stop, demand, every=10):
+    """Discover, follow the clients and forward until a stop request (or the
+    context's shutdown)."""
     from ..ros.runtime import Runtime
     view = LiveView(node, every)
     runtime = Runtime([node], context, take_at_once=TAKE_AT_ONCE)
@@ -178,6 +230,9 @@ def serve(node, context, stop, every=10):
         if time.monotonic() >= next_look:
             view.discover()
             next_look = time.monotonic() + DISCOVERY_S
+        watched = demand.watched()
+        if view.follow(view.watched if watched is None else watched):
+            runtime.invalidate()                # the wait set is rebuilt
         if view.subs:
             runtime.spin_once(max_wait_s=0.1)
         else:
@@ -186,11 +241,25 @@ def serve(node, context, stop, every=10):
     return view
 
 
+def set_idle(idle):
+    """SCHED_IDLE (the CPU only when nothing else wants it), or back to SCHED_OTHER;
+    a warning when refused."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_IDLE if idle else os.SCHED_OTHER,
+                              os.sched_param(0))
+    except (OSError, AttributeError) as exc:
+        if idle:
+            print(f'lamost-mount-foxglove: SCHED_IDLE refused ({exc}), running niced',
+                  file=sys.stderr, flush=True)
+
+
 def run(args):
     """The server and the node, until SIGINT / SIGTERM; 0, or 1 if the port is taken."""
     base_priority = os.getpriority(os.PRIO_PROCESS, 0)
     if args.nice:
         os.nice(args.nice)              # the servo loop's processes come first for the CPU
+    if args.idle:
+        set_idle(True)
     if args.domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -201,7 +270,9 @@ def run(args):
     from ..ros.runtime import StopRequest
     stop = StopRequest()                # a flag; the backstop ends us 1.8 s after it
     try:
-        server = foxglove.start_server(name='lamost_mount', host=args.host, port=args.port)
+        demand = Demand()
+        server = foxglove.start_server(name='lamost_mount', host=args.host, port=args.port,
+                                       server_listener=demand)
     except Exception as exc:  # noqa: BLE001 - the SDK's error for a taken port
         print(f'lamost-mount-foxglove: cannot serve on {args.host}:{args.port}: {exc}',
               file=sys.stderr)
@@ -212,7 +283,7 @@ def run(args):
           f"(ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
     view = None
     try:
-        view = serve(node, rclpy.get_default_context(), stop, args.every)
+        view = serve(node, rclpy.get_default_context(), stop, demand, args.every)
     except Exception:  # noqa: BLE001 - a stop request can interrupt a take
         if not stop.requested:
             raise
@@ -220,12 +291,13 @@ def run(args):
         stop.request(stop.why or 'end')   # the backstop covers the clean-up too
         left = time.monotonic()
         with contextlib.suppress(OSError):      # back to normal priority to finish (root)
+            set_idle(False)
             os.setpriority(os.PRIO_PROCESS, 0, base_priority)
         server.stop()
         node.destroy_node()
         rclpy.try_shutdown()
         rclpy.get_default_context().destroy()     # the DDS participant, now, not at exit
-    served = len(view.subs) if view is not None else 0
+    served = len(view.topics) if view is not None else 0
     print(f'lamost-mount-foxglove: stopped ({stop.why}), {served} topics served; loop left '
           f'{left - stop.at:.3f} s after the request, clean-up {time.monotonic() - left:.3f} s',
           file=sys.stderr, flush=True)
@@ -274,6 +346,9 @@ def parser():
                     'ROS_DOMAIN_ID as set)')
     ap.add_argument('--nice', type=int, default=10,
                     help='lower this process priority by this much (default 10)')
+    ap.add_argument('--no-idle', dest='idle', action='store_false',
+                    help='do not run under SCHED_IDLE (default: it does, so it only takes '
+                    'CPU time the servo loop leaves)')
     ap.add_argument('--every', type=int, default=10, metavar='N',
                     help=f'{ERROR_TOPIC}: every N-th sample (default 10)')
     return ap

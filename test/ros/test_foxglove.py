@@ -121,19 +121,29 @@ def view_processes(domain):
     return found
 
 
-def test_foxglove_view_serves_the_graph_live(tmp_path, domain):
+def view_reads(probe):
+    """The topics the view's node subscribes to now."""
+    node = probe.node
+    return {t for t, _ in node.get_topic_names_and_types()
+            if any(i.node_name == 'lamost_mount_foxglove'
+                   for i in node.get_subscriptions_info_by_topic(t))}
+
+
+def test_foxglove_view_serves_the_graph_live(tmp_path, domain, probe):
     """Realtime 200 Hz: the encoder advertised with its ros2msg schema, its CDR decoded
     from the schema text, at about the graph's rate; the tracking-error channel equals
     truth - reference; a client that never reads breaks neither the other nor the graph;
-    SIGTERM ends the view cleanly within the backstop (1.8 s)."""
+    the view reads only the topics a client watches; SIGTERM ends it cleanly within the
+    backstop (1.8 s)."""
     sc = Scenario(mode='realtime', rate_hz=200.0, duration_s=300.0, settle_s=1.0)
     graph = start_graph(tmp_path, domain, sc)
     port = free_port()
     view = subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.foxglove_view',
                              '--port', str(port), '--domain-id', str(domain),
-                             # niced (the default), a view starved by a saturated machine
-                             # can take longer than the backstop to see the signal
-                             '--nice', '0'],
+                             # niced and SCHED_IDLE (the default), a view starved by a
+                             # saturated machine can take longer than the backstop to see
+                             # the signal
+                             '--nice', '0', '--no-idle'],
                             env=ros_env(domain), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     clients = contextlib.ExitStack()
@@ -145,6 +155,7 @@ def test_foxglove_view_serves_the_graph_live(tmp_path, domain):
         assert enc['schemaEncoding'] == 'ros2msg' and 'float64[] position' in enc['schema']
         err = channels['/mount/tracking_error_arcsec']
         assert err['encoding'] == 'json' and 'error_arcsec' in err['schema']
+        assert view_reads(probe) == set()                  # advertised, nobody watches
         slow = connect(clients, port)         # subscribes to everything, never reads
         slow.send(json.dumps({'op': 'subscribe', 'subscriptions': [
             {'id': i, 'channelId': c['id']} for i, c in enumerate(channels.values())]}))
@@ -158,6 +169,10 @@ def test_foxglove_view_serves_the_graph_live(tmp_path, domain):
         check_tracking_error(channels, got)
         later = receive(ws, 5.0)              # still flowing beside the slow client
         assert len(later.get(1, [])) >= 10, {k: len(v) for k, v in later.items()}
+        ws.send(json.dumps({'op': 'unsubscribe', 'subscriptionIds': [1]}))
+        slow.close()                          # nobody watches the rest any more
+        probe.wait_for(lambda: view_reads(probe) == set(TOPICS[1:3]), 20.0,
+                       'the view reading truth and reference only (the tracking error)')
         assert graph.dead() == {} and view.poll() is None
     finally:
         clients.close()

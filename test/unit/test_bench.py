@@ -52,3 +52,23 @@ def test_fault_table_renders():
     md = bench.markdown(results)
     assert '| lockstep 1 kHz, plant killed at 4 s | 0.00400 | 0.0200 | 4.010 | 0 |' in md
     assert '| – |' in md
+
+
+def test_view_part_medians_ratios_and_layout_topics():
+    """bench_view: the median per condition, the ratio to no view in the table, and the
+    layout's topics (config/foxglove_layout.json) read from the shipped file."""
+    from lamost_mount.tools import bench_tables, bench_view
+    every, layout, none = (c[0] for c in bench_view.CONDITIONS)
+    runs = [{'run': every, 'samples_per_s': v} for v in (900.0, 700.0, 800.0)]
+    runs += [{'run': layout, 'samples_per_s': v} for v in (None, 500.0, 700.0)]
+    runs += [{'run': none, 'samples_per_s': v} for v in (1000.0, 600.0, 1200.0)]
+    med = bench_view.medians(runs)
+    assert med == {every: 800.0, layout: 600.0, none: 1000.0}   # a failed run left out
+    topics = bench_view.layout_topics()
+    assert {'/mount/tracking_error_arcsec', '/mount/drive_voltage'} <= topics
+    part = {'runs': runs, 'medians': med, 'layout': 'processes', 'duration_s': 6.0,
+            'layout_topics': sorted(topics), 'view_cpu_pct': {every: 3.0, layout: 2.0}}
+    text = '\n'.join(bench_tables._view(part))
+    assert f'| {every} | 900, 700, 800 | 800 | 0.800 | 3 |' in text
+    assert f'| {layout} | failed, 500, 700 | 600 | 0.600 | 2 |' in text
+    assert f'| {none} | 1000, 600, 1200 | 1000 | 1.000 | – |' in text
