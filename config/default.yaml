@@ -187,7 +187,7 @@ controller:
     mount_min_altitude_deg: 10.0
     # 'hosm' (Eq. 12 fed by the adaptive observer), 'hosm_true_accel' (HOSM fed the true acceleration: the observer's upper bound; the node reads /mount/truth), 'hosm_levant' (HOSM fed by Levant's differentiator on the encoder), 'pip' (PI-P cascade), 'pid', 'smc' (boundary-layer sliding mode); see core/control/factory.py; one of 'hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc'
     controller: 'hosm'
-    # gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' (grid optimum, < 10 deg); one of 'robust', 'aggressive'
+    # gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg), 'aggressive' (grid optimum, < 10 deg) or, pip only, 'loop_shaped' (lamost-mount-design: sensitivity peak <= 2, robust to a sample of delay and to the mismatch, with reference feed-forward); one of 'robust', 'aggressive', 'loop_shaped'
     baseline_tuning: 'robust'
     # Levant differentiator constant L >= |s'''| [rad/s^3]; a finite number in (0.0, 1000000.0]
     levant_lipschitz: 12.0

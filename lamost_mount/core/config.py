@@ -334,8 +334,10 @@ PARAMS = (
        "'smc' (boundary-layer sliding mode); see core/control/factory.py",
        choices=('hosm', 'hosm_true_accel', 'hosm_levant', 'pip', 'pid', 'smc')),
     _p('baseline_tuning', CONTROLLER, 'robust',
-       "gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg) or 'aggressive' "
-       '(grid optimum, < 10 deg)', choices=('robust', 'aggressive')),
+       "gain preset of pip/pid/smc: 'robust' (phase margin >= 30 deg), 'aggressive' "
+       "(grid optimum, < 10 deg) or, pip only, 'loop_shaped' (lamost-mount-design: "
+       'sensitivity peak <= 2, robust to a sample of delay and to the mismatch, with '
+       'reference feed-forward)', choices=('robust', 'aggressive', 'loop_shaped')),
     _p('levant_lipschitz', CONTROLLER, 12.0, "Levant differentiator constant L >= |s'''|",
        'rad/s^3', hi=1.0e6, **_POS),
     _p('hosm_law', CONTROLLER, 'levant',
@@ -406,6 +408,9 @@ def check_cross(values):
     if values['delay_compensation'] and any(values[f] > 0 for f in faults):
         raise ConfigError("parameter 'delay_compensation' works without injected faults only "
                           f"({', '.join(faults)} = 0): it predicts a fixed delay")
+    if values['baseline_tuning'] == 'loop_shaped' and values['controller'] != 'pip':
+        raise ConfigError("parameter 'baseline_tuning' 'loop_shaped' exists for controller "
+                          f"'pip' only, got controller {values['controller']!r}")
     if values['reference'] == 'star':
         check_star(values)
     if values['settle_s'] >= values['duration_s']:

@@ -59,6 +59,8 @@ ROWS = (
     ('HOSM Eq. 12 + true acceleration (bound)', {'controller': 'hosm_true_accel'}),
     ('HOSM Eq. 12 + Levant differentiator', {'controller': 'hosm_levant'}),
     ('PI-P cascade (robust)', {'controller': 'pip'}),
+    ('PI-P loop-shaped (Ms <= 2) + feed-forward', {'controller': 'pip',
+                                                   'baseline_tuning': 'loop_shaped'}),
     ('PID (robust)', {'controller': 'pid'}),
     ('boundary-layer SMC (robust)', {'controller': 'smc'}),
     ('PID (aggressive, PM < 10 deg)', {'controller': 'pid', 'baseline_tuning': 'aggressive'}),
@@ -84,6 +86,10 @@ ROBUSTNESS = (
     ('observer out 1 s from t = 2.5 s, degraded law zero (0 V)',
      {'observer_outage_start_s': 2.5, 'observer_outage_s': 1.0, 'degraded_law': 'zero'}),
 )
+
+#: the linear baseline also through the delay, mismatch and structural-mode cases
+BASELINE_ROBUSTNESS = (('PI-P loop-shaped', {'controller': 'pip',
+                                             'baseline_tuning': 'loop_shaped'}),)
 
 
 #: bench figure <- sweep.run_one column
@@ -166,6 +172,9 @@ def offline_jobs(quick):
     jobs = [(label, over, ref, rate, noise, 'accuracy') for label, over in ROWS
             for ref in ('sine', 'slope') for rate, noise in grid(quick)]
     jobs += [(case, over, ref, 1000.0, 0.001, 'robustness') for case, over in ROBUSTNESS
+             for ref in ('sine', 'slope')]
+    jobs += [(f'{case}, {label}', dict(over, **base), ref, 1000.0, 0.001, 'robustness')
+             for label, base in BASELINE_ROBUSTNESS for case, over in ROBUSTNESS[:4]
              for ref in ('sine', 'slope')]
     return jobs
 

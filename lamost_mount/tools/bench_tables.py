@@ -53,7 +53,8 @@ def _accuracy(rows, ref):
 
 
 def _robustness(rows):
-    lines = ['**robustness** (default controller, 1 kHz, 0.001″)', '',
+    lines = ['**robustness** (1 kHz, 0.001″; the default controller unless the case names '
+             'another)', '',
              '| case | reference | RMS ″ | max ″ | dist. nrmse |', '|---|---|---|---|---|']
     for row in rows:
         a = row['agg']

@@ -125,3 +125,55 @@ def test_anti_windup_limits_overshoot_after_long_saturation():
     assert with_aw < no_int + 10.0                  # the integrator adds < 10"
     assert no_aw > 3.0 * with_aw                    # and the test can tell
     assert abs(rad_to_arcsec(r['error'][-1])) < 1.0  # settled at the end
+
+
+def test_loop_shaped_pip_feeds_the_reference_forward():
+    """'loop_shaped': the PI-P voltage plus the nominal model's inverse of the reference;
+    only for the pip controller."""
+    from lamost_mount.core.config import ConfigError, Scenario
+    from lamost_mount.core.control.linear import MotorModel, PIPCascade
+    sc = Scenario(controller='pip', baseline_tuning='loop_shaped')
+    shaped = PIPCascade.from_scenario(sc, 'loop_shaped')
+    plain = PIPCascade.from_scenario(sc, 'robust', **PIPCascade.LOOP_SHAPED_GAINS)
+    ref = (1e-3, 2e-4, 3e-5, 4e-6)
+    ff = MotorModel.from_scenario(sc).feedforward(*ref[1:])
+    assert ff != 0.0
+    u = plain.compute(ref, 1e-3 - 1e-8, 2e-4 - 1e-6, 0.0)
+    assert abs(u + ff) < sc.voltage_limit              # no saturation in the comparison
+    assert shaped.compute(ref, 1e-3 - 1e-8, 2e-4 - 1e-6, 0.0) == pytest.approx(u + ff,
+                                                                               rel=1e-12)
+    with pytest.raises(ConfigError, match="'loop_shaped' exists for controller 'pip'"):
+        Scenario(controller='pid', baseline_tuning='loop_shaped')
+
+
+def test_the_shipped_loop_shaped_gains_are_the_designs_and_meet_its_rules():
+    """lamost-mount-design (python-control): the shipped gains meet the rules in every
+    case (Ms, stability with a sample of delay and with the mismatch) and win on a
+    grid around them; the aggressive preset breaks the rules; the figures agree with
+    linear.loop_figures on the nominal loop."""
+    pytest.importorskip('control')
+    import warnings
+
+    from lamost_mount.core.config import Scenario
+    from lamost_mount.core.control.linear import MotorModel, PIPCascade, loop_figures
+    from lamost_mount.tools import design_baseline as d
+    warnings.simplefilter('ignore')            # python-control's numerical notes
+    sc = Scenario()
+    g = PIPCascade.LOOP_SHAPED_GAINS
+    figs = {name: d.figures(g, P, sc.ts, delay) for name, P, delay in d.cases(sc)}
+    nominal, delayed, mismatch = figs.values()
+    assert all(f['stable'] for f in figs.values())
+    assert nominal['ms'] <= d.MS_MAX and delayed['ms'] <= d.MS_DELAY_MAX
+    assert mismatch['ms'] <= d.MS_MAX_MISMATCH and nominal['phase_margin_deg'] > 29.0
+    aggressive = dict(PIPCascade.AGGRESSIVE_GAINS)
+    w = np.logspace(-1, 3.49, 800)
+    assert not d.admissible(*[d.screen(aggressive, P, sc.ts, delay, w)
+                              for _, P, delay in d.cases(sc)])
+    ref = loop_figures(PIPCascade.from_scenario(sc, 'robust', **{
+        k: g[k] for k in ('kp', 'ki', 'kv')}), MotorModel.from_scenario(sc))
+    assert nominal['crossover_rad_s'] == pytest.approx(ref['crossover_rad_s'], rel=0.05)
+    assert nominal['phase_margin_deg'] == pytest.approx(ref['phase_margin_deg'], abs=2.0)
+    grid = {'kv': (1.0e5, g['kv']), 'kp': (g['kp'], 40.0),
+            'ki_per_kp2': (g['ki'] / g['kp'] ** 2, 0.3)}
+    best, _, n = d.design(sc, grid)
+    assert n >= 2 and best == g

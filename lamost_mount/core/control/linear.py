@@ -33,6 +33,8 @@ controller         gains                                        w_c, PM, w_T
 PIPCascade robust  kp=53 1/s, ki=840 1/s^2, kv=1e5 V s/rad,     140 r/s, 30 deg
                    |w_cmd| <= 0.43 rad/s                        142 r/s
 PIPCascade aggr.   kv=6e5 V s/rad (kp, ki as robust)            425 r/s, 6 deg
+PIPCascade loop-   kp=30 1/s, ki=450 1/s^2, kv=1.26e5 V s/rad,  163 r/s, 36 deg
+ shaped            reference feed-forward (design_baseline.py)  53 r/s, Ms 1.9
 PID robust         kp=5.3e6 V/rad, ki=8.4e7 V/(rad s),          140 r/s, 30 deg
                    kd=1e5 V s/rad, tau_d=0, feed-forward on     245 r/s
 PID aggressive     kp=3.2e7, ki=5e8, kd=6e5                     425 r/s, 6 deg
@@ -51,12 +53,16 @@ from ..checks import finite_control_inputs, nonnegative, positive, saturate
 
 
 def preset(cls, tuning):
-    """The gain preset of a baseline class: 'robust' or 'aggressive'."""
+    """The gain preset of a baseline class: 'robust', 'aggressive' or (PIPCascade)
+    'loop_shaped'."""
     if tuning == 'robust':
         return cls.DEFAULT_GAINS
     if tuning == 'aggressive':
         return cls.AGGRESSIVE_GAINS
-    raise ValueError(f"tuning must be 'robust' or 'aggressive', got {tuning!r}")
+    if tuning == 'loop_shaped' and hasattr(cls, 'LOOP_SHAPED_GAINS'):
+        return cls.LOOP_SHAPED_GAINS
+    raise ValueError(f"tuning must be 'robust' or 'aggressive' (pip also 'loop_shaped'), "
+                     f"got {tuning!r}")
 
 
 def model_based(cls, sc, tuning, gains):
@@ -103,6 +109,8 @@ class PIPCascade:
         u      = sat(kv (w_cmd - omega_hat), voltage_limit)     [V]
 
     omega_hat is the observer's filtered velocity (the ``velocity`` argument).
+    With a ``model`` (the 'loop_shaped' preset) the voltage also gets the nominal
+    model's inverse of the reference (MotorModel.feedforward of k', k'', k''').
     Gains: kp [1/s], ki [1/s^2], kv [V*s/rad], velocity_limit [rad/s].
     Anti-windup: conditional integration -- the integrator is frozen while
     the voltage or the velocity command is saturated and the error would
@@ -115,7 +123,7 @@ class PIPCascade:
     """
 
     def __init__(self, ts, kp, ki, kv, voltage_limit, velocity_limit=math.inf,
-                 anti_windup=True):
+                 anti_windup=True, model=None):
         positive('pip', ts=ts, kp=kp, kv=kv, voltage_limit=voltage_limit)
         nonnegative('pip', ki=ki)
         if not velocity_limit > 0:
@@ -124,15 +132,20 @@ class PIPCascade:
         self.limit = float(voltage_limit)
         self.velocity_limit = float(velocity_limit)
         self.anti_windup = bool(anti_windup)
+        self.model = model                       # reference feed-forward when given
         self.reset()
 
     DEFAULT_GAINS = dict(kp=53.0, ki=840.0, kv=1.0e5)
     AGGRESSIVE_GAINS = dict(kp=53.0, ki=840.0, kv=6.0e5)
+    #: tools/design_baseline.py's output for the default scenario (with feed-forward)
+    LOOP_SHAPED_GAINS = dict(kp=30.0, ki=450.0, kv=1.26e5)
 
     @classmethod
     def from_scenario(cls, sc, tuning='robust', **gains):
         g = dict(preset(cls, tuning))
         g.setdefault('velocity_limit', 0.9 * sc.voltage_limit / (sc.gear_ratio * sc.Ke))
+        if tuning == 'loop_shaped':
+            g.setdefault('model', MotorModel.from_scenario(sc))
         g.update(gains)
         return cls(sc.ts, voltage_limit=sc.voltage_limit, **g)
 
@@ -150,6 +163,9 @@ class PIPCascade:
         w_raw = ref_derivs[1] + self.kp * e + self.ki * i_new
         w_cmd = saturate(w_raw, self.velocity_limit)
         u_raw = self.kv * (w_cmd - velocity)
+        if self.model is not None:
+            u_raw += self.model.feedforward(ref_derivs[1], ref_derivs[2],
+                                            ref_derivs[3] if len(ref_derivs) > 3 else 0.0)
         u = saturate(u_raw, self.limit)
         saturated = (w_cmd != w_raw) or (u != u_raw)
         if not (self.anti_windup and saturated and e * u_raw > 0):
