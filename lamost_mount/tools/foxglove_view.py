@@ -14,11 +14,11 @@ reference are decoded; truth and reference are read while it is watched).
 It keeps off the servo loop's way: it runs in another process under SCHED_IDLE and
 niced (``--no-idle``, ``--nice``), reads nothing nobody watches, reads best effort
 (the publishers serve it no acknowledgements nor resends), never has them replay
-their history, takes what came every
-BATCH_S (a wait set, ros/runtime.py) and hands each message to foxglove-sdk, whose
-``log`` never waits for a client: each client has a bounded queue
-(``message_backlog_size``, default 1024) and the oldest data message is dropped when
-a slow client's queue is full (foxglove.start_server's documentation).
+their history, takes what came every BATCH_S (a wait set, ros/runtime.py) and hands
+each message to foxglove-sdk, whose ``log`` never waits for a client: each client
+has a bounded queue (``message_backlog_size``, default 1024) and the oldest data
+message is dropped when a slow client's queue is full (foxglove.start_server's
+documentation).
 SIGINT / SIGTERM (or the launcher's death) end it within 2 s.
 
 Usage: ``lamost-mount-foxglove --domain-id 42 [--port 8765] [--host 127.0.0.1]``

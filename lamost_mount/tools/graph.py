@@ -227,12 +227,14 @@ class GraphRun:
     ``faults``: (node, simulated time [s]) pairs: SIGKILL the node then.
     ``respawn``: restart a dead node and go on. ``monitor(graph, recorder)``:
     called every POLL_S while the run goes on. ``node_prefix``: {node: argv prefix}
-    to start a node elsewhere (another network namespace in the multi-host test)."""
+    to start a node elsewhere (another network namespace in the multi-host test).
+    ``reference_obj``: the reference the run is scored against when the caller has
+    it already (a star track: computing it again costs seconds); else the scenario's."""
 
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                  layout=None, container=False, record=None, plot=None, faults=(),
                  respawn=True, monitor=None, node_prefix=None, scheduling=None,
-                 external=None):
+                 external=None, reference_obj=None):
         self.layout = 'container' if container else (
             layout or default_layout(sc, faults, external))
         if self.layout not in LAYOUTS:
@@ -244,6 +246,7 @@ class GraphRun:
                 raise ValueError(f'fault: unknown process {n!r} (in the {self.layout} '
                                  f'layout one of {", ".join(self.processes)})')
         self.sc, self.progress = sc, progress
+        self.reference_obj = reference_obj
         self.record, self.plot, self.monitor = record, plot, monitor
         self.scheduling = scheduling or {}       # {process or '*': {env var: value}}
         self.respawn = respawn and self.layout != 'container'

@@ -72,7 +72,8 @@ def _score(run, rec):
     """The recorder's score of the run, its interruptions and (--plot) figures."""
     sc = run.sc
     try:
-        m, _, col = rec.score(sc.settle_s, run.n_steps, reference_obj=make_reference(sc))
+        ref = run.reference_obj if run.reference_obj is not None else make_reference(sc)
+        m, _, col = rec.score(sc.settle_s, run.n_steps, reference_obj=ref)
     except (RuntimeError, ValueError) as exc:
         return {'error': str(exc)}
     run._note_returns(rec)

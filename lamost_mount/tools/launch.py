@@ -152,7 +152,7 @@ def launch(args):
     results = []
     for ref in refs:
         try:                                  # a star track the mount cannot follow: refused
-            run_sc, _ = star_run(sc.replace(reference=ref), ref)
+            run_sc, track = star_run(sc.replace(reference=ref), ref)
         except ConfigError as exc:
             print(f'lamost-mount-launch: {exc}', file=sys.stderr)
             return 2
@@ -162,7 +162,7 @@ def launch(args):
                           container=args.container,
                           record=record_path(args.record, ref, refs), plot=args.plot,
                           faults=faults, respawn=not args.no_respawn, scheduling=scheduling,
-                          external=external)
+                          external=external, reference_obj=track)
         except ValueError as exc:            # a fault for a process this layout lacks
             print(f'lamost-mount-launch: {exc}', file=sys.stderr)
             return 2
