@@ -101,7 +101,9 @@ def _view(part):
         cpu = part.get('view_cpu_pct', {}).get(label)
         lines.append(f"| {label} | {each} | {m:.0f} | {m / none:.3f} | "
                      f"{'–' if cpu is None else f'{cpu:.0f}'} |")
-    return lines
+    return lines + ['', 'Every silent client still connected at the end: '
+                    f"{part.get('clients_connected', 'not checked')}; views running: "
+                    f"{part.get('views_alive', 'not checked')}."]
 
 
 def _run_rows(rows):

@@ -51,8 +51,11 @@ class SilentClient:
         end = time.monotonic() + timeout
         while True:
             try:
+                # no keepalive: a client that never reads would never see the pong
+                # and close the connection itself after ping_timeout
                 return connect(f'ws://127.0.0.1:{self.port}', subprotocols=SUBPROTOCOLS,
-                               max_size=None, max_queue=1, open_timeout=10)
+                               max_size=None, max_queue=1, open_timeout=10,
+                               ping_interval=None)
             except OSError:
                 if time.monotonic() > end:
                     raise
@@ -76,6 +79,11 @@ class SilentClient:
         except Exception as exc:  # noqa: BLE001 - reported as the part's failure
             self.error = f'{type(exc).__name__}: {exc}'
             self.subscribed.set()
+
+    def connected(self):
+        """True while the connection is open (the measured runs need it to be)."""
+        from websockets.protocol import State
+        return self.ws is not None and self.ws.protocol.state is State.OPEN
 
     def close(self):
         if self.ws is not None:
@@ -184,6 +192,9 @@ def view_rows(duration, repeats=5):
                                     'failure': failure})
         out['view_cpu_pct'] = {k: 100.0 * cpu[k] / max(wall[k], 1e-9) for k in cpu}
         out['views_alive'] = all(p.poll() is None for p in views.procs.values())
+        out['clients_connected'] = all(c.connected() for c in views.clients.values())
+        if not out['clients_connected']:
+            out['failure'] = 'a silent client lost its connection during the runs'
     finally:
         views.close()
     return dict(out, medians=medians(out['runs']))

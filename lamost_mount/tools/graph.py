@@ -228,8 +228,9 @@ class GraphRun:
     ``respawn``: restart a dead node and go on. ``monitor(graph, recorder)``:
     called every POLL_S while the run goes on. ``node_prefix``: {node: argv prefix}
     to start a node elsewhere (another network namespace in the multi-host test).
-    ``reference_obj``: the reference the run is scored against when the caller has
-    it already (a star track: computing it again costs seconds); else the scenario's."""
+    ``reference_obj``: the scenario's reference when the caller has it already (a
+    star track: computing it again costs seconds); the score takes the samples the
+    controller did not publish (it was dead) from it."""
 
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                  layout=None, container=False, record=None, plot=None, faults=(),

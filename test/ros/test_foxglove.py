@@ -42,7 +42,7 @@ def connect(stack, port, timeout=30.0):
         try:
             return stack.enter_context(ws_connect(
                 f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS, max_size=None,
-                open_timeout=10, close_timeout=2))
+                open_timeout=10, close_timeout=2, ping_interval=None))
         except OSError:
             if time.monotonic() > end:
                 raise

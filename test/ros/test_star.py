@@ -20,18 +20,3 @@ def test_star_track_in_the_graph_reproduces_offline(domain):
         assert m[key] == off[key], key
     assert_no_node_left(domain)
 
-
-def test_the_launcher_scores_against_the_track_it_was_given(domain):
-    """run_graph(reference_obj=...) scores the run against that object (the launcher's
-    star track, not computed a second time): the track of another star scores the
-    same run far off, the run's own track as the offline simulator."""
-    from lamost_mount.core.sky.reference import on_track, sky_of
-    sc = Scenario(reference='star', star_target='Capella', duration_s=1.0, settle_s=0.5)
-    sc, own = on_track(sc, sky_of(sc))
-    _, other = on_track(sc, sky_of(sc.replace(star_target='Vega')))
-    off, _ = simulate(sc, reference_obj=own)
-    m = run_graph(sc, domain_id=domain, progress=False, reference_obj=own)
-    assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
-    m = run_graph(sc, domain_id=domain, progress=False, reference_obj=other)
-    assert m['position_error_rms_arcsec'] > 1000 * off['position_error_rms_arcsec']
-    assert_no_node_left(domain)
