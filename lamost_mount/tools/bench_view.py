@@ -20,9 +20,9 @@ import time
 from ..core.config import Scenario
 from .graph import STOP, run_graph
 
-#: foxglove-sdk 0.30 speaks 'foxglove.sdk.v1'; older servers 'foxglove.websocket.v1'
+#: foxglove-sdk 0.30 speaks 'foxglove.sdk.v1' (the foxglove.websocket.v1 protocol under
+#: a new name) and refuses a client that offers only the old name; offer both
 SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def free_port():
@@ -109,8 +109,8 @@ def _speed(sc, domain):
 
 def layout_topics():
     """The topics the shipped Foxglove layout (config/foxglove_layout.json) shows."""
-    path = os.path.join(REPO, 'config', 'foxglove_layout.json')
-    with open(path, encoding='utf-8') as fh:
+    from .cli import config_path
+    with open(config_path('foxglove_layout.json'), encoding='utf-8') as fh:
         panels = json.load(fh)['configById'].values()
     topics = {p['value'].split('.')[0] for c in panels for p in c.get('paths', [])}
     return topics | {c['topicPath'] for c in panels if c.get('topicPath')}

@@ -96,17 +96,21 @@ def load_scenario(path=None, **overrides):
 
 def default_config_path():
     """Path of the default scenario file (installed share/ or the source tree)."""
+    return config_path('default.yaml')
+
+
+def config_path(name):
+    """Path of a file of config/ (the source tree, the ament share/ or the
+    environment's share/), or None."""
     here = os.path.dirname(os.path.abspath(__file__))
-    candidates = [os.path.join(os.path.dirname(os.path.dirname(here)), 'config',
-                               'default.yaml')]
+    candidates = [os.path.join(os.path.dirname(os.path.dirname(here)), 'config', name)]
     try:
         from ament_index_python.packages import get_package_share_directory
         candidates.append(os.path.join(get_package_share_directory('lamost_mount'),
-                                       'config', 'default.yaml'))
+                                       'config', name))
     except Exception:  # noqa: BLE001 - not installed in an ament prefix
         pass
-    candidates.append(os.path.join(sys.prefix, 'share', 'lamost_mount', 'config',
-                                   'default.yaml'))
+    candidates.append(os.path.join(sys.prefix, 'share', 'lamost_mount', 'config', name))
     for cand in candidates:
         if os.path.isfile(cand):
             return cand

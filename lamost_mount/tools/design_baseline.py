@@ -82,14 +82,14 @@ def controller(gains, ts):
 
 
 def responses(gains, P, ts, delay, w):
-    """(L, S, T, PS) frequency responses and the closed loop's poles: L the loop broken
-    at the plant input, S = 1 / (1 + L), T = theta/k with the feed-forward off, PS =
-    theta per volt of disturbance at the plant input."""
+    """(L, its frequency response, S, T, PS, the closed loop's poles): L the loop
+    broken at the plant input (a system), S = 1 / (1 + L), T = theta/k with the
+    feed-forward off, PS = theta per volt of disturbance at the plant input (frequency
+    responses at ``w``); ``delay`` samples of command delay after the law."""
     ct = _ct()
     K = controller(gains, ts)
-    if delay:
-        K = ct.series(K, ct.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], ts) ** 1) if delay == 1 \
-            else ct.series(K, *([ct.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], ts)] * delay))
+    for _ in range(delay):
+        K = ct.series(K, ct.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], ts))   # z^-1
     L = ct.series(P, K)                                  # u -> (theta, omega) -> u
     closed = ct.feedback(ct.ss([[0.0]], [[0.0]], [[0.0]], [[1.0]], ts), L, sign=-1)
     fl = ct.frequency_response(L, w).complex.ravel()

@@ -159,8 +159,7 @@ class LiveView:
         for name, types in self.node.get_topic_names_and_types():
             if name in HIDDEN or name in self.topics or name in self.skipped:
                 continue
-            infos = self.node.get_publishers_info_by_topic(name)
-            if not infos:
+            if not self.node.count_publishers(name):
                 continue                        # subscribers only, so far
             if len(types) != 1:
                 self._skip(name, f'more than one type {types}')

@@ -5,7 +5,6 @@ import json
 import math
 import os
 import signal
-import socket
 import struct
 import subprocess
 import sys
@@ -16,22 +15,14 @@ import pytest
 from conftest import ros_env
 from lamost_mount.core.config import Scenario
 from lamost_mount.core.units import ARCSEC
+from lamost_mount.tools.bench_view import SUBPROTOCOLS, free_port
 from test_graph import assert_no_node_left, start_graph
 
 pytest.importorskip('foxglove')
 pytest.importorskip('websockets')
 pytest.importorskip('mcap_ros2')
 
-#: foxglove-sdk 0.30 speaks 'foxglove.sdk.v1' (the foxglove.websocket.v1 protocol under
-#: a new name) and refuses a client that offers only the old name; offer both
-SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
 TOPICS = ('/mount/encoder', '/mount/truth', '/mount/reference', '/mount/tracking_error_arcsec')
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def connect(stack, port, timeout=30.0):

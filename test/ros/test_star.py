@@ -19,4 +19,3 @@ def test_star_track_in_the_graph_reproduces_offline(domain):
     for key in ('position_error_rms_arcsec', 'position_error_max_arcsec', 'voltage_rms'):
         assert m[key] == off[key], key
     assert_no_node_left(domain)
-

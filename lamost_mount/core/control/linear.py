@@ -92,6 +92,11 @@ class MotorModel:
         """Voltage that makes the nominal, undisturbed model follow k exactly."""
         return self.k_emf * k1 + self.k_acc * k2 + self.k_jerk * k3
 
+    def reference_feedforward(self, ref_derivs):
+        """feedforward of a reference's (k, k', k'' [, k''']); k''' is 0 if absent."""
+        return self.feedforward(ref_derivs[1], ref_derivs[2],
+                                ref_derivs[3] if len(ref_derivs) > 3 else 0.0)
+
     def plant_response(self, w):
         """theta/u at s = j w (array)."""
         s = 1j * np.asarray(w, dtype=float)
@@ -164,8 +169,7 @@ class PIPCascade:
         w_cmd = saturate(w_raw, self.velocity_limit)
         u_raw = self.kv * (w_cmd - velocity)
         if self.model is not None:
-            u_raw += self.model.feedforward(ref_derivs[1], ref_derivs[2],
-                                            ref_derivs[3] if len(ref_derivs) > 3 else 0.0)
+            u_raw += self.model.reference_feedforward(ref_derivs)
         u = saturate(u_raw, self.limit)
         saturated = (w_cmd != w_raw) or (u != u_raw)
         if not (self.anti_windup and saturated and e * u_raw > 0):
@@ -232,8 +236,7 @@ class PID:
         self.ed = ed_raw if self.ed is None else self.ed + self._alpha * (ed_raw - self.ed)
         u_ff = 0.0
         if self.feedforward:
-            k3 = ref_derivs[3] if len(ref_derivs) > 3 else 0.0
-            u_ff = self.model.feedforward(ref_derivs[1], ref_derivs[2], k3)
+            u_ff = self.model.reference_feedforward(ref_derivs)
         i_new = self.integral + self.ts * e
         u_raw = self.kp * e + self.ki * i_new + self.kd * self.ed + u_ff
         u = saturate(u_raw, self.limit)
