@@ -35,6 +35,8 @@
     velocity_noise_arcsec_s: 1.4142135623730951
     # the mount axis this loop drives: its star track, its own random streams, its per-axis parameters (altitude.NAME); 'altitude' adds the unbalance torque; one of 'azimuth', 'altitude'
     axis: 'azimuth'
+    # the axes the graph drives, each its own loop in the same three nodes: 'azimuth,altitude' both (one joint each on every topic), '' the one named by axis; one of '', 'azimuth', 'altitude', 'azimuth,altitude'
+    axes: ''
     # ROS graph timing: 'lockstep' (the plant steps when the command for the sample arrived; reproducible) or 'realtime' (the plant runs on the wall clock); one of 'lockstep', 'realtime'
     mode: 'lockstep'
     # offline simulator and lockstep plant: a command answering sample k is applied over [t_k+D, t_k+D+1) (realtime has at least 1 by transport) [samples]; an integer in [0, 100]

@@ -1,9 +1,10 @@
-# Both axes of the alt-azimuth mount, each its own loop (lamost-mount-sim --axes
-# azimuth,altitude). Shared values as in default.yaml; per-axis values under the
-# axis name. The altitude axis carries less of the tube's inertia and wind and the
+# Both axes of the alt-azimuth mount, each its own loop in the same three nodes
+# (lamost-mount-launch --config config/two_axes.yaml; lamost-mount-sim the same).
+# Shared values as in default.yaml; per-axis values under the axis name. The altitude axis carries less of the tube's inertia and wind and the
 # torque of a residual unbalance, m*g*r*cos(alt).
 '/**':
   ros__parameters:
+    axes: azimuth,altitude
     altitude:
       J_load: 150000.0
 plant:

@@ -135,6 +135,10 @@ PARAMS = (
        "the mount axis this loop drives: its star track, its own random streams, its "
        "per-axis parameters (altitude.NAME); 'altitude' adds the unbalance torque",
        choices=('azimuth', 'altitude')),
+    _p('axes', COMMON, '',
+       "the axes the graph drives, each its own loop in the same three nodes: "
+       "'azimuth,altitude' both (one joint each on every topic), '' the one named by axis",
+       choices=('', 'azimuth', 'altitude', 'azimuth,altitude')),
     _p('mode', COMMON, 'lockstep',
        "ROS graph timing: 'lockstep' (the plant steps when the command for the sample "
        "arrived; reproducible) or 'realtime' (the plant runs on the wall clock)",
@@ -379,8 +383,26 @@ def defaults():
     return {p.name: p.default for p in PARAMS}
 
 
+#: what a run with more than one axis cannot have yet (each would need its own streams
+#: joined per sample in the nodes): injected faults and the plant's checkpoint
+SINGLE_AXIS_ONLY = ('command_drop_probability', 'command_extra_delay_s',
+                    'encoder_drop_probability', 'encoder_extra_delay_s', 'checkpoint_file')
+
+
+def check_axes(values):
+    """Two axes: none of SINGLE_AXIS_ONLY set (ConfigError naming it)."""
+    if ',' not in values['axes']:
+        return
+    for key in SINGLE_AXIS_ONLY:
+        if values[key] != SCHEMA[key].default:
+            raise ConfigError(f"parameter '{key}' must be {SCHEMA[key].default!r} with "
+                              f"axes {values['axes']!r} (faults and checkpoints are "
+                              f'single-axis only), got {values[key]!r}')
+
+
 def check_cross(values):
     """Constraints between parameters; raise ConfigError naming the key."""
+    check_axes(values)
     if values['Fs'] < values['Fc']:
         raise ConfigError(f"parameter 'Fs' must be >= Fc ({values['Fc']!r}), got "
                           f"{values['Fs']!r}")
@@ -482,9 +504,18 @@ class Scenario:
         own = {k.partition('.')[2]: v for k, v in self._per_axis.items()
                if k.partition('.')[0] == axis}
         try:
-            return Scenario(self._values, **own, axis=axis)
+            return Scenario(self._values, **own, axis=axis, axes='')
         except ConfigError as exc:
             raise ConfigError(f'axis {axis}: {exc}') from None
+
+    @property
+    def axis_names(self):
+        """The axes of the run, in the mount's order (``axes``, else ``axis``)."""
+        return tuple(self.axes.split(',')) if self.axes else (self.axis,)
+
+    def axis_scenarios(self):
+        """One scenario per axis of the run (:meth:`for_axis`), in order."""
+        return [self.for_axis(a) for a in self.axis_names]
 
     def per_axis(self):
         """The per-axis values, ``{'altitude.J_load': ...}``."""
@@ -586,26 +617,34 @@ def to_param_file(values, with_comments=True):
     :func:`load_scenario`.
     """
     if isinstance(values, Scenario):
-        values = values.as_dict()
+        values = {**values.as_dict(), **values.per_axis()}
     lines = []
     for section in SECTIONS:
         params = [p for p in PARAMS if p.section == section and p.name in values]
-        if not params:
+        per_axis = {axis: [(p, values[f'{axis}.{p.name}']) for p in PARAMS
+                           if p.section == section and f'{axis}.{p.name}' in values]
+                    for axis in AXES}
+        if not params and not any(per_axis.values()):
             continue
         lines.append(f"{section if section != COMMON else repr(COMMON)}:")
         lines.append('  ros__parameters:')
         for p in params:
-            val = values[p.name]
-            if isinstance(val, bool):
-                text = 'true' if val else 'false'
-            elif isinstance(val, str):
-                text = repr(val)
-            elif isinstance(val, float):
-                text = _yaml_float(val)
-            else:
-                text = str(val)
             if with_comments:
                 unit = f' [{p.unit}]' if p.unit else ''
                 lines.append(f'    # {p.description}{unit}; {p.range_text()}')
-            lines.append(f'    {p.name}: {text}')
+            lines.append(f'    {p.name}: {_yaml_value(values[p.name])}')
+        for axis, items in per_axis.items():
+            if items:
+                lines.append(f'    {axis}:')
+                lines.extend(f'      {p.name}: {_yaml_value(v)}' for p, v in items)
     return '\n'.join(lines) + '\n'
+
+
+def _yaml_value(val):
+    if isinstance(val, bool):
+        return 'true' if val else 'false'
+    if isinstance(val, str):
+        return repr(val)
+    if isinstance(val, float):
+        return _yaml_float(val)
+    return str(val)

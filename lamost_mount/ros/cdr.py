@@ -3,7 +3,7 @@
 Building a Python message and letting rclpy serialize it costs tens of
 microseconds per sample; publishing bytes that are already serialized costs a
 few (docs/decisions.md). Each per-sample message of the graph has a fixed
-layout - one joint, one trajectory point, our frame id - so it is a template:
+layout - our joints, one trajectory point, our frame id - so it is a template:
 the bytes are built once and each sample only packs its numbers in place
 (:class:`Template`). Reading takes the same fixed offsets when the bytes have
 our layout and falls back to rclpy's deserializer for any other (a foreign
@@ -17,7 +17,7 @@ rclpy's own serializer.
 """
 import struct
 
-from .messages import JOINT
+from .messages import JOINT, frame_of
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 
@@ -65,10 +65,22 @@ class Writer:
         self.uint32(0, 'nanosec')
         self.string(frame_id)
 
-    def doubles(self, names):
-        self.uint32(len(names))
-        for name in names:
-            self.float64(0.0, name)
+    def strings(self, values):
+        self.uint32(len(values))
+        for v in values:
+            self.string(v)
+
+    def array(self, name, n):
+        """A sequence of n float64 named ``name`` (one offset per element); n = 0: an
+        empty sequence."""
+        self.uint32(n)
+        offsets = []
+        for _ in range(n):
+            self._align(8)
+            offsets.append(self._here())
+            self.buf += struct.pack('<d', 0.0)
+        if n:
+            self.offsets[name] = offsets
 
     def bytes(self):
         """The message (padded to a multiple of 8) and its length before the padding."""
@@ -77,24 +89,22 @@ class Writer:
         return ENCAPSULATION + bytes(self.buf), n
 
 
-def _joint_state(w):
-    w.header(JOINT)
-    w.uint32(1)
-    w.string(JOINT)
-    w.doubles(['position'])
-    w.doubles(['velocity'])
-    w.doubles([])
+def _joint_state(w, joints):
+    w.header(frame_of(joints))
+    w.strings(joints)
+    w.array('position', len(joints))
+    w.array('velocity', len(joints))
+    w.array('effort', 0)
 
 
-def _trajectory(w, effort=True):
-    w.header(JOINT)
-    w.uint32(1)
-    w.string(JOINT)
+def _trajectory(w, joints, effort=True):
+    w.header(frame_of(joints))
+    w.strings(joints)
     w.uint32(1)                                   # one point
-    w.doubles(['position'])
-    w.doubles(['velocity'])
-    w.doubles(['acceleration'])
-    w.doubles(['effort'] if effort else [])
+    w.array('position', len(joints))
+    w.array('velocity', len(joints))
+    w.array('acceleration', len(joints))
+    w.array('effort', len(joints) if effort else 0)
     w.int32(0, 'age_sec')                         # time_from_start
     w.uint32(0, 'age_nanosec')
 
@@ -107,41 +117,51 @@ def _vector3(w, names):
 LAYOUTS = {
     'joint_state': _joint_state,
     'trajectory': _trajectory,
-    'reference': lambda w: _trajectory(w, effort=False),
-    'vector3_stamped': lambda w: (w.header(JOINT), _vector3(w, ('x', 'y', 'z'))),
-    'accel_stamped': lambda w: (w.header(JOINT), _vector3(w, ('lx', 'ly', 'lz', 'x', 'y', 'z'))),
-    'wrench_stamped': lambda w: (w.header(JOINT), _vector3(w, ('fx', 'fy', 'fz', 'x', 'y', 'z'))),
-    'clock': lambda w: (w.int32(0, 'sec'), w.uint32(0, 'nanosec')),
+    'reference': lambda w, j: _trajectory(w, j, effort=False),
+    'vector3_stamped': lambda w, j: (w.header(frame_of(j)), _vector3(w, ('x', 'y', 'z'))),
+    'accel_stamped': lambda w, j: (w.header(frame_of(j)),
+                                   _vector3(w, ('lx', 'ly', 'lz', 'x', 'y', 'z'))),
+    'wrench_stamped': lambda w, j: (w.header(frame_of(j)),
+                                    _vector3(w, ('fx', 'fy', 'fz', 'x', 'y', 'z'))),
+    'clock': lambda w, j: (w.int32(0, 'sec'), w.uint32(0, 'nanosec')),
 }
 
 
 class Template:
-    """One message layout: pack a sample into a copy of its bytes, or read one."""
+    """One message layout for the joints ``joints``: pack a sample into a copy of its
+    bytes, or read one."""
 
-    def __init__(self, layout):
+    def __init__(self, layout, joints=(JOINT,)):
         w = Writer()
-        LAYOUTS[layout](w)
+        self.joints = tuple(joints)
+        LAYOUTS[layout](w, self.joints)
         self.template, self.min_len = w.bytes()
         self.offsets = w.offsets
         self.buf = bytearray(self.template)
         # what a message of this layout has besides its numbers: the counts and the
-        # strings (our frame id, our joint); padding bytes may hold anything
+        # strings (our frame id, our joints); padding bytes may hold anything
         self.fixed = w.fixed
 
     def pack(self, stamp_ns, **values):
-        """The bytes of one message: stamp [ns] and the named numbers."""
+        """The bytes of one message: stamp [ns] and the named numbers (a per-joint
+        array: one value per joint, or a number when there is one joint)."""
         b, o = self.buf, self.offsets
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
         struct.pack_into('<iI', b, o['sec'], sec, nsec)
         for name, v in values.items():
+            off = o.get(name) if name != 'age_ns' else o['age_sec']
             if name == 'age_ns':
-                struct.pack_into('<iI', b, o['age_sec'], *divmod(v, 1_000_000_000))
+                struct.pack_into('<iI', b, off, *divmod(v, 1_000_000_000))
+            elif isinstance(off, list):
+                for at, x in zip(off, v if isinstance(v, (tuple, list)) else (v,),
+                                 strict=True):
+                    struct.pack_into('<d', b, at, x)
             else:
-                struct.pack_into('<d', b, o[name], v)
+                struct.pack_into('<d', b, off, v)
         return bytes(b)
 
     def matches(self, data):
-        """True if ``data`` has this layout (our frame id, our joint, one point)."""
+        """True if ``data`` has this layout (our frame id, our joints, one point)."""
         t = self.template
         if not self.min_len <= len(data) <= len(t) or data[:4] != ENCAPSULATION:
             return False
@@ -152,8 +172,16 @@ class Template:
         return sec * 1_000_000_000 + nsec
 
     def read(self, data, *names):
-        """The named numbers of a message of this layout."""
-        return tuple(struct.unpack_from('<d', data, self.offsets[n])[0] for n in names)
+        """The named numbers of a message of this layout (of the first joint)."""
+        o = self.offsets
+        return tuple(struct.unpack_from('<d', data, o[n][0] if isinstance(o[n], list)
+                                        else o[n])[0] for n in names)
+
+    def read_joints(self, data, *names):
+        """Per joint, the tuple of the named per-joint numbers."""
+        o = self.offsets
+        return [tuple(struct.unpack_from('<d', data, o[n][i])[0] for n in names)
+                for i in range(len(self.joints))]
 
     def age_ns(self, data):
         sec, nsec = struct.unpack_from('<iI', data, self.offsets['age_sec'])

@@ -19,9 +19,10 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.config import CONTROLLER
+from ..core.loop.axes import Joined
 from ..core.loop.control import ControlPath
 from .diagnostics import HopLatency, RateMeter, Trace, publish_status
-from . import wire
+from .wire import Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
 from .qos import DIAG_QOS, PUB_QOS, sub_qos
@@ -35,7 +36,7 @@ RUNTIME = ('baseline_tuning', 'hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law
 
 
 class ControllerNode(Node):
-    """HOSM position controller of the azimuth axis."""
+    """HOSM position controller of the mount's axes (one control path per axis)."""
 
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
@@ -43,7 +44,11 @@ class ControllerNode(Node):
                                    on_change=self._on_params, refuse=self._refuse)
         sc = self.sc = self.params.scenario
         self.sclock = SampleClock(sc.rate_hz)
-        self.path = ControlPath(sc)
+        # one control path per axis, the commands joined per sample (core/loop/axes.py)
+        self.paths = [ControlPath(s) for s in sc.axis_scenarios()]
+        self.path = self.paths[0]            # the first axis's: watch, state source
+        self.join = Joined(len(self.paths))
+        self.wire = Wire(sc.axis_names)
         self.first_sample = None             # first sample this process published
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/observer/state publish -> take
@@ -83,7 +88,8 @@ class ControllerNode(Node):
         return None
 
     def _on_params(self, sc, changes):
-        self.path.retune(sc)
+        for path, sc_axis in zip(self.paths, sc.axis_scenarios()):
+            path.retune(sc_axis)
         self.sc = sc
         self.get_logger().info(f'applied at runtime: {changes}')
 
@@ -104,42 +110,48 @@ class ControllerNode(Node):
     def _on_state(self, data, info):
         self._take_encoder()
         self.hop.add(info)
-        sample = wire.point(data)
+        sample = self.wire.point(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
-        ns, pos, vel, acc, _, age_ns = sample
-        self.trace('state_taken', self.sclock.index_ns(ns))
-        self._publish(self.path.estimate(self.sclock.index_ns(ns), pos, vel, acc,
-                                         age=self.sclock.index_ns(age_ns),
-                                         now=time.monotonic()))
+        ns, points, age_ns = sample
+        idx, age, now = self.sclock.index_ns(ns), self.sclock.index_ns(age_ns), time.monotonic()
+        self.trace('state_taken', idx)
+        self._publish([p.estimate(idx, *pt[:3], age=age, now=now)
+                       for p, pt in zip(self.paths, points)])
 
     def _on_encoder(self, data):
-        sample = wire.joint(data)
+        sample = self.wire.joint(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
-        self._publish(self.path.encoder(self.sclock.index_ns(sample[0]), *sample[1:],
-                                        now=time.monotonic()))
+        idx, now = self.sclock.index_ns(sample[0]), time.monotonic()
+        self._publish([p.encoder(idx, *pv, now=now) for p, pv in zip(self.paths, sample[1])])
 
     def _on_truth(self, data):
-        sample = wire.point(data)
+        sample = self.wire.point(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
-        self._publish(self.path.truth(self.sclock.index_ns(sample[0]), sample[3]))
+        idx = self.sclock.index_ns(sample[0])
+        self._publish([p.truth(idx, pt[2]) for p, pt in zip(self.paths, sample[1])])
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, commands):
+        """``commands``: per axis, what its path returned. Each sample every axis has
+        answered: one drive command (the plant waits for it), then the reference."""
         self._log_watch()
-        for idx, u, ref, _ in commands:
+        w = self.wire
+        for idx, cmds in self.join.add(commands):
             if self.first_sample is None:
                 self.first_sample = idx      # this process's first (the launcher's outage)
             ns = self.sclock.stamp_ns(idx)
-            self.pub_cmd.publish(wire.VECTOR3.pack(ns, x=u))       # first: the plant waits
+            self.pub_cmd.publish(w.voltages(ns, [c.volts for c in cmds]))
             self.trace('command_out', idx)
-            self.later.append(lambda ns=ns, ref=ref: self.pub_ref.publish(wire.REFERENCE.pack(
-                ns, position=ref[0], velocity=ref[1], acceleration=ref[2])))
+            refs = [c.ref for c in cmds]
+            self.later.append(lambda ns=ns, refs=refs: self.pub_ref.publish(w.REFERENCE.pack(
+                ns, position=[r[0] for r in refs], velocity=[r[1] for r in refs],
+                acceleration=[r[2] for r in refs])))
 
     def _log_watch(self):
         degraded = self.path.watch.degraded
@@ -155,7 +167,9 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self):
         p, w = self.path, self.path.watch
-        values = dict(p.stats, loop_rate_hz=self.rate_meter.rate(p.stats['commands']),
+        stats = {k: sum(q.stats[k] for q in self.paths) if not k.endswith('_sample')
+                 else p.stats[k] for k in p.stats}
+        values = dict(stats, loop_rate_hz=self.rate_meter.rate(p.stats['commands']),
                       last_sample=-1 if p.last_idx is None else p.last_idx,
                       first_sample=-1 if self.first_sample is None else self.first_sample,
                       estimated_tracking_error_rms_arcsec=p.tracking_error_rms_arcsec(),
@@ -163,13 +177,17 @@ class ControllerNode(Node):
                       hosm_gain=self.sc.hosm_gain, degraded=w.degraded,
                       degraded_entries=w.entries, degraded_exits=w.exits,
                       degraded_from_sample=-1 if w.entry_k is None else w.entry_k,
-                      degraded_law=self.sc.degraded_law, **self.hop.summary('hop_state'))
+                      degraded_law=self.sc.degraded_law, unmatched_samples=self.join.unmatched,
+                      **self.hop.summary('hop_state'))
+        for other in self.paths[1:]:
+            values[f'estimated_tracking_error_rms_arcsec_{other.sc.axis}'] = \
+                other.tracking_error_rms_arcsec()
         level = DiagnosticStatus.OK
         msg = 'tracking' if p.last_idx is not None else 'waiting for the observer'
         if w.degraded:
             level = DiagnosticStatus.WARN
             msg = f'DEGRADED: observer estimate stale, {self.sc.degraded_law} law on the encoder'
-        if p.stats['rejected_invalid']:
+        if stats['rejected_invalid']:
             level = DiagnosticStatus.WARN
             msg += '; invalid estimates refused'
         publish_status(self.pub_diag, 'lamost_mount/controller', level, msg, values,

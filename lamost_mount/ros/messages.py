@@ -11,7 +11,17 @@ lists them all.
 """
 from ..core.loop.inputs import finite
 
-JOINT = 'azimuth'
+JOINT = 'azimuth'                    # the joint of the paper's (single-axis) scenario
+#: the Vector3 component of each axis's voltage (drive, applied) and of its angular
+#: acceleration / torque (AccelStamped, WrenchStamped: about the axis of rotation)
+VOLTAGE_COMPONENT = {'azimuth': 'x', 'altitude': 'y'}
+ANGULAR_COMPONENT = {'azimuth': 'z', 'altitude': 'y'}
+MOUNT_FRAME = 'mount'                # frame id of the messages of more than one joint
+
+
+def frame_of(joints):
+    """The frame id of a message on ``joints``: the joint, or 'mount' for several."""
+    return joints[0] if len(joints) == 1 else MOUNT_FRAME
 
 TOPICS = {
     'encoder': '/mount/encoder',
@@ -97,11 +107,11 @@ def set_point(msg, pos, vel, acc, effort=None):
         pt.effort = [effort]
 
 
-def trajectory_sample(msg, check=True):
-    """(position, velocity, acceleration, effort) of the azimuth point, or None (or if
+def trajectory_sample(msg, check=True, joint=JOINT):
+    """(position, velocity, acceleration, effort) of ``joint``'s point, or None (or if
     ``check``, not all finite)."""
     try:
-        i = list(msg.joint_names).index(JOINT)
+        i = list(msg.joint_names).index(joint)
         pt = msg.points[0]
         vals = (float(pt.positions[i]), float(pt.velocities[i]), float(pt.accelerations[i]),
                 float(pt.effort[i]) if len(pt.effort) > i else 0.0)
@@ -110,11 +120,11 @@ def trajectory_sample(msg, check=True):
     return vals if not check or finite(*vals) else None
 
 
-def joint_sample(msg, check=True):
-    """(position, velocity) of the azimuth joint in a JointState, or None (or if
-    ``check``, not both finite)."""
+def joint_sample(msg, check=True, joint=JOINT):
+    """(position, velocity) of ``joint`` in a JointState, or None (or if ``check``,
+    not both finite)."""
     try:
-        i = list(msg.name).index(JOINT)
+        i = list(msg.name).index(joint)
         pos, vel = float(msg.position[i]), float(msg.velocity[i])
     except (ValueError, IndexError):
         return None

@@ -26,10 +26,11 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.config import OBSERVER
+from ..core.loop.axes import Joined
 from ..core.loop.estimation import EstimationPath
 from ..core.loop.inputs import finite
 from .diagnostics import HopLatency, RateMeter, Trace, publish_status
-from . import wire
+from .wire import Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
 from .qos import DIAG_QOS, PUB_QOS, sub_qos
@@ -45,10 +46,14 @@ class ObserverNode(Node):
     def __init__(self, **kwargs):
         super().__init__('observer', **kwargs)
         self.params = ParamBinding(self, OBSERVER, runtime=RUNTIME,
-                                   on_change=lambda sc, _: self.path.retune(sc))
+                                   on_change=lambda sc, _: self._retune(sc))
         sc = self.sc = self.params.scenario
         self.sclock = SampleClock(sc.rate_hz)
-        self.path = EstimationPath(sc)
+        # one estimation path per axis, the outputs joined per sample (core/loop/axes.py)
+        self.paths = [EstimationPath(s) for s in sc.axis_scenarios()]
+        self.path = self.paths[0]            # the first axis's: timing, joining
+        self.join = Joined(len(self.paths))
+        self.wire = Wire(sc.axis_names)
         self.realtime = sc.mode == 'realtime'
         self.joined = self.realtime          # lockstep: see _joining
         self._join_mark = None
@@ -85,7 +90,11 @@ class ObserverNode(Node):
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         if self.realtime and self.path.held.delay_ns > 0:
             self.create_timer(min(sc.ts, 0.001), lambda: self._publish(
-                self.path.release_held()), clock=steady)
+                [p.release_held() for p in self.paths]), clock=steady)
+
+    def _retune(self, sc):
+        for path, sc_axis in zip(self.paths, sc.axis_scenarios()):
+            path.retune(sc_axis)
 
     @staticmethod
     def _voltage_from_commands(sc):
@@ -99,21 +108,22 @@ class ObserverNode(Node):
     def _on_command(self, data):
         """The voltage a command will be applied as (clamped as the drive clamps it;
         the drive refuses a non-finite one)."""
-        ns, u = wire.vector(data)
-        if not finite(u):
+        ns, volts = self.wire.vector(data)
+        if not finite(*volts):
             return
-        lim = self.sc.voltage_limit
         idx = self.sclock.index_ns(ns)
         if not self.path.has_voltage(idx):
-            self._publish(self.path.voltage(idx, max(-lim, min(lim, u)), from_drive=False))
+            self._publish([p.voltage(idx, max(-p.sc.voltage_limit, min(p.sc.voltage_limit, u)),
+                                     from_drive=False) for p, u in zip(self.paths, volts)])
 
     def _on_applied(self, data):
-        ns, u = wire.vector(data)
-        self._publish(self.path.voltage(self.sclock.index_ns(ns), u))
+        ns, volts = self.wire.vector(data)
+        idx = self.sclock.index_ns(ns)
+        self._publish([p.voltage(idx, u) for p, u in zip(self.paths, volts)])
 
     def _on_encoder(self, data, info):
         self.hop.add(info)
-        sample = wire.joint(data)
+        sample = self.wire.joint(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
@@ -123,7 +133,7 @@ class ObserverNode(Node):
             take_all(sub)                    # the commands sent so far
         if not self.joined and self._joining(idx):
             return
-        self._publish(self.path.encoder(idx, *sample[1:]))
+        self._publish([p.encoder(idx, *pv) for p, pv in zip(self.paths, sample[1])])
 
     def _joining(self, idx):
         """Lockstep: True while this observer, started into a running loop (its first
@@ -154,46 +164,56 @@ class ObserverNode(Node):
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, outputs):
-        """Each output: the state at once (the controller waits for it); the
-        acceleration, the disturbance and the next prediction when the runtime has
-        nothing else to do."""
+        """``outputs``: per axis, what its path returned. Each sample every axis has
+        answered: the state at once (the controller waits for it); the acceleration,
+        the disturbance and the next predictions when the runtime has nothing else to
+        do."""
         if self.path.stats['resyncs'] != self._resyncs:
             self._resyncs = self.path.stats['resyncs']
             self.get_logger().warn('a voltage can no longer come: estimate restarted at '
                                    f'sample {self.path.last_idx}')
-        sc = self.sclock
-        for idx, est, age, _ in outputs:
+        sc, w = self.sclock, self.wire
+        for idx, outs in self.join.add(outputs):
             if self.first_sample is None:
                 self.first_sample = idx      # this process's first (the launcher's outage)
             ns = sc.stamp_ns(idx)
-            self.pub_state.publish(wire.TRAJECTORY.pack(
-                ns, position=est.position, velocity=est.velocity,
-                acceleration=est.acceleration, effort=est.disturbance,
-                age_ns=sc.stamp_ns(age)))
+            ests = [o.estimate for o in outs]
+            self.pub_state.publish(w.TRAJECTORY.pack(
+                ns, position=[e.position for e in ests], velocity=[e.velocity for e in ests],
+                acceleration=[e.acceleration for e in ests],
+                effort=[e.disturbance for e in ests], age_ns=sc.stamp_ns(outs[0].age)))
             self.trace('state_out', idx)
-            self.later.append(lambda ns=ns, est=est: self._publish_for_tools(ns, est))
-        self.later.append(self.path.settle)
+            self.later.append(lambda ns=ns, ests=ests: self._publish_for_tools(ns, ests))
+        self.later.extend(p.settle for p in self.paths)
 
-    def _publish_for_tools(self, ns, est):
+    def _publish_for_tools(self, ns, ests):
         """Behind the state: the acceleration and the disturbance for plotting tools."""
-        self.pub_acc.publish(wire.ACCEL.pack(ns, z=est.acceleration))
-        self.pub_dist.publish(wire.WRENCH.pack(ns, z=est.disturbance))
+        w = self.wire
+        self.pub_acc.publish(w.angular_vector(w.ACCEL, ns, [e.acceleration for e in ests]))
+        self.pub_dist.publish(w.angular_vector(w.WRENCH, ns, [e.disturbance for e in ests]))
 
     def _publish_diagnostics(self):
         p = self.path
-        values = dict(p.stats, injected_encoder_losses=p.link.dropped,
+        values = dict(self._stats(), injected_encoder_losses=p.link.dropped,
                       loop_rate_hz=self.rate_meter.rate(p.stats['samples']),
                       last_sample=-1 if p.last_idx is None else p.last_idx,
                       first_sample=-1 if self.first_sample is None else self.first_sample,
                       theta_hat=' '.join(f'{v:.6g}' for v in p.obs.theta),
+                      unmatched_samples=self.join.unmatched,
                       **self.hop.summary('hop_encoder'))
+        for other in self.paths[1:]:
+            values[f'theta_hat_{other.sc.axis}'] = ' '.join(f'{v:.6g}' for v in other.obs.theta)
         level = DiagnosticStatus.OK
         msg = 'estimating' if p.last_idx is not None else 'waiting for the encoder'
-        if p.stats['rejected_invalid'] or p.stats['voltage_missing']:
+        if values['rejected_invalid'] or values['voltage_missing']:
             level = DiagnosticStatus.WARN
             msg += '; invalid or missing inputs'
         publish_status(self.pub_diag, 'lamost_mount/observer', level, msg, values,
                        self.sclock.to_msg(max(p.last_idx or 0, 0), Time()))
+
+    def _stats(self):
+        """The paths' counters, summed over the axes."""
+        return {k: sum(p.stats[k] for p in self.paths) for k in self.path.stats}
 
     def close(self):
         self.trace.write()

@@ -7,7 +7,7 @@ parameters) and refused with the parameter's name and range.
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 
-from ..core.config import ConfigError, Scenario, params_of
+from ..core.config import AXES, AXIS_PARAMS, ConfigError, Scenario, params_of
 
 
 def descriptor(p, read_only=False):
@@ -36,7 +36,14 @@ class ParamBinding:
         self.runtime = set(runtime)
         self.on_change = on_change
         self.refuse = refuse
-        values = {p.name: self._declare(p) for p in params_of(section)}
+        own = params_of(section)
+        values = {p.name: self._declare(p) for p in own}
+        for p in own:                        # per-axis values: set only where given
+            if p.name in AXIS_PARAMS:
+                for axis in AXES:
+                    v = self._declare_axis(f'{axis}.{p.name}', p)
+                    if v is not None:
+                        values[f'{axis}.{p.name}'] = v
         self.scenario = Scenario(values)     # raises ConfigError at start-up
         node.add_on_set_parameters_callback(self._on_set)
 
@@ -55,7 +62,23 @@ class ParamBinding:
                               f'({exc})') from None
         return self.node.get_parameter(p.name).value
 
+    def _declare_axis(self, name, p):
+        """A per-axis parameter (``altitude.J_load``), unset unless a parameter file or
+        override gives it; its value (None: unset; checked by the Scenario)."""
+        unit = f' [{p.unit}]' if p.unit else ''
+        d = ParameterDescriptor(name=name, description=f'{name.partition(".")[0]} axis: '
+                                f'{p.description}{unit} (unset: {p.name})',
+                                additional_constraints=p.range_text(), read_only=True,
+                                dynamic_typing=True)
+        self.node.declare_parameter(name, None, d)
+        return self.node.get_parameter(name).value
+
     def _on_set(self, params):
+        for p in params:
+            if '.' in p.name and p.name.partition('.')[0] in AXES:
+                return SetParametersResult(successful=False,
+                                           reason=f"parameter '{p.name}' is read-only while "
+                                                  'running; restart the node to change it')
         changes = {p.name: p.value for p in params if p.name in self.scenario.as_dict()}
         for name in changes:
             if name not in self.runtime:

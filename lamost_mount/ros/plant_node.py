@@ -31,7 +31,7 @@ from ..core.config import PLANT
 from ..core.loop.checkpoint import load_checkpoint, save_checkpoint, snapshot
 from ..core.loop.drive import DrivePath
 from .diagnostics import HopLatency, Trace, percentiles, publish_status
-from . import wire
+from .wire import Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
 from .qos import CLOCK_QOS, DIAG_QOS, PUB_QOS, START_QOS, sub_qos
@@ -51,7 +51,11 @@ class PlantNode(Node):
         sc = self.sc = ParamBinding(self, PLANT).scenario
         self.sclock = SampleClock(sc.rate_hz)
         self.ts_ns = self.sclock.stamp_ns(1)
-        self.drive = DrivePath(sc)
+        # one drive path per axis (the first's: the clock, the counters, the checkpoint);
+        # a command carries a voltage for each, a sample the encoder of each
+        self.drives = [DrivePath(s) for s in sc.axis_scenarios()]
+        self.drive = self.drives[0]
+        self.wire = Wire(sc.axis_names)
         self.lead = sc.lead                  # command stamp = sample + lead
         self.started = self.finished = False
         self.origin_ns = None                # realtime: sample k due at origin + k ts
@@ -133,9 +137,9 @@ class PlantNode(Node):
 
     def _replay(self):
         first = self.drive.k
-        for k, truth, j, volts in self.drive.replay(self.resume.take()):
-            self._send_truth(k, truth)              # the dead process may not have
-            self._publish_applied(j, volts)         # published these
+        for k, truth, j, volts in self.drive.replay(self.resume.take()):   # one axis
+            self._send_truth(k, [truth])            # the dead process may not have
+            self._publish_applied(j, [volts])       # published these
         self.k0 = self.drive.k
         self.resume = None
         self.get_logger().warn(f'resumed from the checkpoint at sample {first}, replayed '
@@ -157,12 +161,14 @@ class PlantNode(Node):
         observer's step needs it), then the encoder (the loop waits for it), /clock
         and the truth. At the start: the voltages a command line knows already."""
         k = self.drive.k
-        self._known = [known] if known is not None else self.drive.known_voltages()
+        self._known = [known] if known is not None else [
+            (per_axis[0][0], [v for _, v in per_axis])
+            for per_axis in zip(*(d.known_voltages() for d in self.drives))]
         for j, volts in self._known:
             self._publish_applied(j, volts)
-        s = self._sample = self.drive.measure()
+        s = self._sample = [d.measure() for d in self.drives]
         self._send_encoder(k)
-        self.later.append(lambda: self._for_tools(k, s.truth))
+        self.later.append(lambda: self._for_tools(k, [x.truth for x in s]))
 
     def _for_tools(self, k, truth):
         """Behind the encoder: /clock and the truth."""
@@ -172,21 +178,23 @@ class PlantNode(Node):
     def _send_encoder(self, k):
         s = self._sample
         self._pub_ns.setdefault(k, time.time_ns())
-        self.pub_enc.publish(wire.JOINT_STATE.pack(self.sclock.stamp_ns(k),
-                                                   position=s.position, velocity=s.velocity))
+        self.pub_enc.publish(self.wire.JOINT_STATE.pack(
+            self.sclock.stamp_ns(k), position=[x.position for x in s],
+            velocity=[x.velocity for x in s]))
         self.trace('encoder_out', k)
 
-    def _send_truth(self, k, tr):
-        self.pub_truth.publish(wire.TRAJECTORY.pack(
-            self.sclock.stamp_ns(k), position=tr.theta, velocity=tr.omega,
-            acceleration=tr.accel, effort=tr.disturbance, age_ns=0))
+    def _send_truth(self, k, truths):
+        self.pub_truth.publish(self.wire.TRAJECTORY.pack(
+            self.sclock.stamp_ns(k), position=[t.theta for t in truths],
+            velocity=[t.omega for t in truths], acceleration=[t.accel for t in truths],
+            effort=[t.disturbance for t in truths], age_ns=0))
 
-    def _publish_applied(self, k, u):
-        self.pub_app.publish(wire.VECTOR3.pack(self.sclock.stamp_ns(k), x=u))
+    def _publish_applied(self, k, volts):
+        self.pub_app.publish(self.wire.voltages(self.sclock.stamp_ns(k), volts))
 
     def _publish_clock(self, k):
         if k % self.sc.clock_every == 0:
-            self.pub_clock.publish(wire.CLOCK.pack(self.sclock.stamp_ns(k)))
+            self.pub_clock.publish(self.wire.CLOCK.pack(self.sclock.stamp_ns(k)))
 
     def _note_latency(self, idx, info):
         """Encoder sample ``idx`` published -> its command received by the middleware
@@ -203,17 +211,17 @@ class PlantNode(Node):
     # ------------------------------------------------------------------ commands
     def _on_command(self, data, info):
         self.hop.add(info)
-        ns, u = wire.vector(data)
+        ns, volts = self.wire.vector(data)
         drive = self.drive
-        refused = drive.check(u)
-        if refused:
+        refused = next(filter(None, (d.check(u) for d, u in zip(self.drives, volts))), None)
+        if refused:                          # one axis's voltage refuses the command
             drive.stats[refused] += 1
             return
         idx = self.sclock.index_ns(ns) - self.lead               # sample it answers
         self.trace('command_taken', idx)
         drive.stats['commands'] += 1
         if drive.realtime:
-            refused = drive.offer(idx, u)
+            refused = [d.offer(idx, u) for d, u in zip(self.drives, volts)][0]
             if refused:
                 drive.stats[refused] += 1
             elif drive.latest is not None and drive.latest[0] == idx:
@@ -225,10 +233,11 @@ class PlantNode(Node):
             drive.stats['rejected_future' if idx > drive.k else 'rejected_stale'] += 1
             return
         self._note_latency(idx, info)
-        self._step_lockstep(u)
+        self._step_lockstep(volts)
 
-    def _step_lockstep(self, u):
-        known = self.drive.apply(u)
+    def _step_lockstep(self, volts):
+        per_axis = [d.apply(u) for d, u in zip(self.drives, volts)]
+        known = (per_axis[0][0], [v for _, v in per_axis])
         self._maybe_checkpoint()
         if self.drive.finished:
             self._publish_applied(*known)
@@ -248,7 +257,7 @@ class PlantNode(Node):
             for j, volts in self._known:            # the observer may have missed it
                 self._publish_applied(j, volts)
             self._send_encoder(k)
-            self._send_truth(k, self._sample.truth)
+            self._send_truth(k, [s.truth for s in self._sample])
             self._progress = (k, now)
 
     # ------------------------------------------------------------------ realtime
@@ -268,23 +277,26 @@ class PlantNode(Node):
         late_us = (time.monotonic_ns() - self.origin_ns - k * self.ts_ns) / 1000.0
         self.tick_stats['late_ticks'] += late_us > self.ts_ns / 2000.0
         self.tick_stats['max_lateness_us'] = max(self.tick_stats['max_lateness_us'], late_us)
-        u, entered = self.drive.tick()
-        if entered:
+        ticks = [d.tick() for d in self.drives]
+        if ticks[0][1]:
             self.get_logger().warn(f'no command for {self.sc.command_timeout_periods} '
                                    'samples: safe state (0 V)')
-        self._publish_applied(k, u)          # first: the observer's prediction needs it
-        self._sample = s = self.drive.measure()
+        volts = [u for u, _ in ticks]
+        self._publish_applied(k, volts)      # first: the observer's prediction needs it
+        self._sample = s = [d.measure() for d in self.drives]
         self._send_encoder(k)
-        self.drive.published = k
-        self.drive.advance(u)                # due before the next tick
+        for d, u in zip(self.drives, volts):
+            d.published = k
+            d.advance(u)                     # due before the next tick
         self._maybe_checkpoint()
-        self.later.append(lambda: self._for_tools(k, s.truth))
+        self.later.append(lambda: self._for_tools(k, [x.truth for x in s]))
 
     # ------------------------------------------------------------------ end
     def _finish(self):
         self.finished = True
         self.wall[1] = time.monotonic()
-        self.drive.finish()
+        for d in self.drives:
+            d.finish()
         self.get_logger().info(f'finished {self.drive.n_steps} samples: {self.drive.stats}')
         self._publish_diagnostics()
 
@@ -300,6 +312,9 @@ class PlantNode(Node):
                       answered_commands=drive.answered,
                       first_command_tick=drive.first_command_tick, **drive.stats,
                       **self.tick_stats)
+        for other in self.drives[1:]:
+            values[f'voltage_clamped_{other.sc.axis}'] = other.plant.clamped
+            values[f'applied_voltage_{other.sc.axis}'] = other.plant.u
         if self.origin_ns is not None and not self.finished:
             values['schedule_origin_ns'] = self.origin_ns
             due = self.origin_ns + drive.k * self.ts_ns      # how far behind the schedule

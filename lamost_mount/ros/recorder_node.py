@@ -20,7 +20,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..core.metrics import compute_metrics
 from .diagnostics import StatusValues
-from .messages import TOPIC_TYPES, TOPICS, SampleClock, message_class
+from .messages import JOINT, TOPIC_TYPES, TOPICS, VOLTAGE_COMPONENT, SampleClock, message_class
 from .qos import CLOCK_QOS, DIAG_QOS, RECORD_QOS, START_QOS
 
 _Stamp = namedtuple('_Stamp', 'sec nanosec')
@@ -33,21 +33,24 @@ RECORDED = {
 }
 
 
-def _value(key, msg):
-    """(position, acceleration, effort, velocity) of a trajectory point, or the voltage."""
+def _value(key, msg, joint):
+    """(position, acceleration, effort, velocity) of ``joint``'s trajectory point, or
+    its voltage."""
     if key == 'applied_voltage':
-        return (msg.vector.x,)
+        return (getattr(msg.vector, VOLTAGE_COMPONENT[joint]),)
+    i = list(msg.joint_names).index(joint)
     pt = msg.points[0]
-    return (pt.positions[0], pt.accelerations[0], pt.effort[0] if len(pt.effort) else 0.0,
-            pt.velocities[0])
+    return (pt.positions[i], pt.accelerations[i],
+            pt.effort[i] if len(pt.effort) > i else 0.0, pt.velocities[i])
 
 
 class RecorderNode(Node):
     """Collects the evaluation topics of one run."""
 
-    def __init__(self, rate_hz, record=False, **kwargs):
+    def __init__(self, rate_hz, record=False, joints=(JOINT,), **kwargs):
         super().__init__('lamost_mount_recorder', **kwargs)
         self.sclock = SampleClock(rate_hz)
+        self.joints = tuple(joints)          # the run's axes: scored one by one
         self.raw = {key: [] for key in RECORDED}
         self.lock = threading.Lock()
         self.diagnostics = {}
@@ -124,25 +127,27 @@ class RecorderNode(Node):
         with self.lock:
             return StatusValues(self.diagnostics.get(f'lamost_mount/{node}', {}))
 
-    def series(self, keys=tuple(RECORDED)):
+    def series(self, keys=tuple(RECORDED), joint=None):
         """{key: {sample index: value}} of what was recorded so far (every recorded
-        topic, or those of ``keys``)."""
+        topic, or those of ``keys``) for ``joint`` (default: the first)."""
+        joint = joint or self.joints[0]
         out = {}
         for key in keys:
             mtype = RECORDED[key]
             table = {}
             for data in list(self.raw[key]):
                 msg = deserialize_message(data, mtype)
-                table[self.sclock.index(msg.header.stamp)] = _value(key, msg)
+                table[self.sclock.index(msg.header.stamp)] = _value(key, msg, joint)
             out[key] = table
         return out
 
-    def score(self, settle_s, n_expected=None, reference_obj=None):
-        """Metrics over the samples present on every recorded topic.
+    def score(self, settle_s, n_expected=None, reference_obj=None, joint=None):
+        """Metrics of ``joint`` (default: the first) over the samples present on
+        every recorded topic.
 
-        With ``reference_obj`` (the scenario's reference), samples the
-        controller did not answer (it was dead) are scored against it too."""
-        s = self.series()
+        With ``reference_obj`` (the axis's reference), samples the controller did
+        not answer (it was dead) are scored against it too."""
+        s = self.series(joint=joint)
         if reference_obj is not None:
             for i in s['truth']:
                 if i not in s['reference']:

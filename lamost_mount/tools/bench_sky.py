@@ -44,7 +44,7 @@ def sky_rows(duration, settle, seeds):
             if STOP.is_set():
                 return rows
             m = run_graph(base.replace(controller='hosm', seed=seeds[0]), progress=False,
-                          reference_obj=ref)
+                          reference_obj=[ref])
             row['graph_rms'] = m.get('position_error_rms_arcsec', float('nan'))
             row['graph_equal'] = (row['graph_rms'] ==
                                   offline['hosm'][0]['position_error_rms_arcsec'])

@@ -24,6 +24,9 @@ def add_scenario_options(ap):
     ap.add_argument('--start', help="reference 'star': UTC start, ISO 8601 (star_start_utc)")
     ap.add_argument('--axis', choices=('azimuth', 'altitude'),
                     help='the mount axis the loop drives (parameter axis)')
+    ap.add_argument('--axes', choices=('azimuth', 'altitude', 'azimuth,altitude'),
+                    help="the axes driven, each its own loop: 'azimuth,altitude' both "
+                    '(parameter axes)')
     ap.add_argument('--duration', type=float, help='simulated seconds')
     ap.add_argument('--settle', type=float, help='score from this time on [s]')
     ap.add_argument('--rate', type=float, help='sample rate [Hz]')
@@ -53,7 +56,7 @@ def scenario_from_args(args):
                      ('duration_s', args.duration), ('rate_hz', args.rate),
                      ('seed', args.seed), ('settle_s', args.settle),
                      ('star_target', args.target), ('star_start_utc', args.start),
-                     ('axis', args.axis)):
+                     ('axis', args.axis), ('axes', args.axes)):
         if val is not None:
             over[key] = val
     return load_scenario(args.config or default_config_path(), **over)
@@ -65,15 +68,25 @@ def references(args, sc):
 
 
 def star_run(sc, ref):
-    """(scenario, reference object) of a run of reference ``ref``: for 'star' the
-    track of the scenario's axis, described on stdout, and for the altitude axis
-    the plant's start altitude set from it; else (sc, None)."""
+    """(scenario, reference objects) of a run of reference ``ref``: for 'star' the
+    track of each of the scenario's axes (a list, in order), described on stdout,
+    and for the altitude axis the plant's start altitude set from it; else
+    (sc, None)."""
     if ref != 'star':
         return sc, None
     from ..core.sky.reference import describe, on_track, sky_of
     sky = sky_of(sc)
     print(describe(sky, sc))
-    return on_track(sc, sky)
+    if len(sc.axis_names) == 1:
+        sc, track = on_track(sc, sky)
+        return sc, [track]
+    tracks, start = [], {}
+    for axis in sc.axis_names:
+        sc_axis, track = on_track(sc.for_axis(axis), sky)
+        tracks.append(track)
+        if axis == 'altitude':
+            start['altitude.altitude_start_deg'] = sc_axis.altitude_start_deg
+    return sc.replace(**start), tracks
 
 
 def load_scenario(path=None, **overrides):

@@ -48,9 +48,9 @@ class Hop(Node):
         self.sent_ns, self.latency_us, self.tick_late_us = {}, [], []
 
     def on_message(self, data):
-        ns = wire.VECTOR3.stamp_ns(data)
+        ns = wire.DEFAULT.VECTOR3.stamp_ns(data)
         if self.role != 'head':
-            self.pub.publish(wire.VECTOR3.pack(ns, x=0.0))
+            self.pub.publish(wire.DEFAULT.VECTOR3.pack(ns, x=0.0))
             return
         self.answered = ns // self.ts_ns
         sent = self.sent_ns.pop(self.answered, None)
@@ -64,7 +64,7 @@ class Hop(Node):
             self.t1 = time.monotonic()
             return
         self.sent_ns[self.k] = time.monotonic_ns()
-        self.pub.publish(wire.VECTOR3.pack(self.k * self.ts_ns, x=0.0))
+        self.pub.publish(wire.DEFAULT.VECTOR3.pack(self.k * self.ts_ns, x=0.0))
         self.k += 1
 
     def deadline_ns(self):

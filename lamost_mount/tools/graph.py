@@ -194,10 +194,10 @@ def pick_domain_id(given):
 class Recording:
     """The launcher's recorder node, spinning on its own context in a thread."""
 
-    def __init__(self, rate_hz, record):
+    def __init__(self, rate_hz, record, joints):
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = RecorderNode(rate_hz, record=record, context=self.context)
+        self.node = RecorderNode(rate_hz, record=record, joints=joints, context=self.context)
         self._stop = StopRequest(handle_signals=False)
         self._stop.parent = None
         # in batches: the publishers keep the last 1000 samples, the recorder takes
@@ -228,9 +228,10 @@ class GraphRun:
     ``respawn``: restart a dead node and go on. ``monitor(graph, recorder)``:
     called every POLL_S while the run goes on. ``node_prefix``: {node: argv prefix}
     to start a node elsewhere (another network namespace in the multi-host test).
-    ``reference_obj``: the scenario's reference when the caller has it already (a
-    star track: computing it again costs seconds); the score takes the samples the
-    controller did not publish (it was dead) from it."""
+    ``reference_obj``: the scenario's reference of each axis (a list, in order) when
+    the caller has it already (a star track: computing it again costs seconds);
+    the score takes the samples the controller did not publish (it was dead) from
+    it. A run of more than one axis is never respawned (no checkpoints)."""
 
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                  layout=None, container=False, record=None, plot=None, faults=(),
@@ -250,7 +251,7 @@ class GraphRun:
         self.reference_obj = reference_obj
         self.record, self.plot, self.monitor = record, plot, monitor
         self.scheduling = scheduling or {}       # {process or '*': {env var: value}}
-        self.respawn = respawn and self.layout != 'container'
+        self.respawn = respawn and self.layout != 'container' and len(sc.axis_names) == 1
         self.node_prefix = node_prefix
         self.domain = pick_domain_id(domain_id)
         self.n_steps = int(round(sc.duration_s * sc.rate_hz))
@@ -293,7 +294,8 @@ class GraphRun:
         """Processes up, the graph discovered (raises on a timeout or a death)."""
         env = self._environment()
         params = self._params_file()
-        self.recording = Recording(self.sc.rate_hz, self.record is not None)
+        self.recording = Recording(self.sc.rate_hz, self.record is not None,
+                                   self.sc.axis_names)
         self.wall0 = time.monotonic()
         self.graph = Graph(params, env, self.log_dir, names=self.processes,
                            prefix=self.node_prefix, env_of=self.scheduling,

@@ -69,13 +69,19 @@ def report(run):
 
 
 def _score(run, rec):
-    """The recorder's score of the run, its interruptions and (--plot) figures."""
+    """The recorder's score of the run (of its first axis; with more than one axis,
+    each axis's under 'axes'), its interruptions and (--plot) figures."""
     sc = run.sc
+    refs = run.reference_obj or [make_reference(s) for s in sc.axis_scenarios()]
     try:
-        ref = run.reference_obj if run.reference_obj is not None else make_reference(sc)
-        m, _, col = rec.score(sc.settle_s, run.n_steps, reference_obj=ref)
+        scored = {axis: rec.score(sc.settle_s, run.n_steps, reference_obj=ref, joint=axis)
+                  for axis, ref in zip(sc.axis_names, refs)}
     except (RuntimeError, ValueError) as exc:
         return {'error': str(exc)}
+    m, _, col = scored[sc.axis_names[0]]
+    m['axis'] = sc.axis_names[0]
+    if len(scored) > 1:
+        m['axes'] = {axis: dict(s[0], axis=axis) for axis, s in scored.items()}
     run._note_returns(rec)
     series = rec.series() if run.events else {}
     m['interruptions'] = [ev.report() for ev in score(run.events, series, col, sc)]

@@ -21,7 +21,7 @@ def format_graph_summary(m):
     if 'position_error_rms_arcsec' not in m:
         return f"{m['mode']}: no result ({m.get('error', m.get('failure'))})"
     return (f"{m['mode']} graph, {m['reference']}, {m['rate_hz']:.0f} Hz, seed {m['seed']}: "
-            f"position error RMS {m['position_error_rms_arcsec']:.5f}\" max "
+            f"{m['axis']} position error RMS {m['position_error_rms_arcsec']:.5f}\" max "
             f"{m['position_error_max_arcsec']:.5f}\" (t >= {m['settle_s']:g} s); "
             f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, acceleration nrmse "
             f"{m['acceleration_estimate_nrmse']:.3f}, voltage RMS {m['voltage_rms']:.2f} V; "
@@ -30,7 +30,15 @@ def format_graph_summary(m):
             f"missed {m['missed_commands']}" + ''.join(
                 f"; {ev['node']} died at {ev['died_sim_s']:.2f} s, back at "
                 f"{_fmt(ev.get('back_sim_s'))} s, tracking recovered in "
-                f"{_fmt(ev.get('recovery_s'))} s" for ev in m.get('interruptions', [])))
+                f"{_fmt(ev.get('recovery_s'))} s" for ev in m.get('interruptions', []))
+            + ''.join(_axis_summary(a) for a in list(m.get('axes', {}).values())[1:]))
+
+
+def _axis_summary(a):
+    return (f"\n  {a['axis']} position error RMS {a['position_error_rms_arcsec']:.5f}\" max "
+            f"{a['position_error_max_arcsec']:.5f}\"; disturbance nrmse "
+            f"{a['disturbance_estimate_nrmse']:.3f}, acceleration nrmse "
+            f"{a['acceleration_estimate_nrmse']:.3f}, voltage RMS {a['voltage_rms']:.2f} V")
 
 
 def _fmt(x):
@@ -142,6 +150,9 @@ def launch(args):
     try:
         sc = scenario_from_args(args)
         faults = parse_faults(args.fault)
+        if faults and len(sc.axis_names) > 1:
+            raise ConfigError('--fault: a run of more than one axis has no restarts '
+                              '(no plant checkpoint); kill a node of a one-axis run')
         scheduling = parse_scheduling(args)
         external = parse_external(args.external)
     except ConfigError as exc:

@@ -24,13 +24,10 @@ def format_summary(m):
 
 def main(argv=None):
     ap = scenario_parser('lamost-mount-sim', __doc__.split('\n')[0])
-    ap.add_argument('--axes', help="the mount's axes, each its own loop, e.g. "
-                    "'azimuth,altitude' (default: the parameter axis)")
     args = ap.parse_args(argv)
     try:
         sc = scenario_from_args(args)
-        axes = args.axes.split(',') if args.axes else [sc.axis]
-        scenarios = {axis: sc.for_axis(axis) for axis in axes}
+        scenarios = dict(zip(sc.axis_names, sc.axis_scenarios()))
     except ConfigError as exc:
         print(f'lamost-mount-sim: {exc}', file=sys.stderr)
         return 2
@@ -44,8 +41,9 @@ def main(argv=None):
     for ref in references(args, sc):
         for axis, sc_axis in scenarios.items():
             try:
-                run_sc, track = star_run(sc_axis.replace(reference=ref), ref)
-                m, tr = simulate(run_sc, progress=progress, reference_obj=track)
+                run_sc, tracks = star_run(sc_axis.replace(reference=ref), ref)
+                m, tr = simulate(run_sc, progress=progress,
+                                 reference_obj=tracks[0] if tracks else None)
             except ConfigError as exc:
                 print(f'lamost-mount-sim: {exc}', file=sys.stderr)
                 return 2

@@ -15,7 +15,7 @@ def test_a_foreign_pid_drives_the_lockstep_graph(domain):
     PID's offline figure (0.0127" RMS with acceleration feed-forward)."""
     sc = Scenario(duration_s=3.0, settle_s=1.0)
     m = run_graph(sc, domain_id=domain, progress=False, external={'controller': PID})
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     assert m['samples_missing'] == 0 and m['layout'] == 'processes'
     assert m['position_error_rms_arcsec'] < 0.03, m['position_error_rms_arcsec']
     assert m['controller_commands'] == 0           # the package's controller never ran
@@ -34,7 +34,7 @@ def test_a_foreign_pid_drives_the_realtime_graph(domain):
     m = run_graph(sc, domain_id=domain, progress=False, layout='servo',
                   external={'controller': PID})
     n = 1500
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     assert m['answered_commands'] + m['missed_commands'] == n - 1
     assert m['answered_commands'] > 0.5 * n, m
     assert m['controller_commands'] == 0           # the package's controller never ran

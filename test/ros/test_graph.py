@@ -112,7 +112,7 @@ def test_lockstep_reproduces_offline_simulator(domain, reference, duration):
     sc = Scenario(reference=reference, duration_s=duration, settle_s=3.0)
     m = run_graph(sc, domain_id=domain, progress=False)
     off, _ = simulate(sc)
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     assert m['samples_missing'] == 0 and m['samples_recorded'] == off['samples_scored'] + 3000
     assert m['position_error_rms_arcsec'] <= 0.005
     rel = abs(m['position_error_rms_arcsec'] / off['position_error_rms_arcsec'] - 1)
@@ -308,7 +308,7 @@ def test_compensation_over_two_samples_in_the_graph_reproduces_offline(domain):
                   delay_compensation=True, delay_compensation_steps=2)
     m = run_graph(sc, domain_id=domain, progress=False)
     off, _ = simulate(sc)
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
     assert_no_node_left(domain)
 
@@ -320,7 +320,7 @@ def test_scheduling_is_applied_and_reported(domain):
     sc = Scenario(duration_s=1.0, settle_s=0.5)
     m = run_graph(sc, domain_id=domain, progress=False, scheduling={
         '*': {SCHED_ENV: 'fifo:5'}, 'plant': {CPUS_ENV: '0'}})
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     granted = os.geteuid() == 0
     assert m['scheduling']['plant'] == {'sched': 'fifo:5' if granted else 'other',
                                         'cpus': '0'}
@@ -334,7 +334,7 @@ def test_baselines_in_the_graph_reproduce_offline(domain, controller):
     sc = Scenario(duration_s=1.5, settle_s=0.5, controller=controller)
     m = run_graph(sc, domain_id=domain, progress=False)
     off, _ = simulate(sc)
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
     assert m['observer_samples'] == m['samples_recorded']
 
@@ -348,7 +348,7 @@ def test_slew_rate_limit_in_the_graph_reproduces_offline(domain):
     off, _ = simulate(sc)
     nominal, _ = simulate(sc.replace(voltage_rate_limit=0.0))
     assert off['voltage_rms'] < 0.9 * nominal['voltage_rms']         # the limit binds
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     for key in ('position_error_rms_arcsec', 'disturbance_estimate_nrmse', 'voltage_rms'):
         assert m[key] == off[key], key
     assert_no_node_left(domain)

@@ -107,7 +107,7 @@ def test_plant_and_controller_on_two_hosts_over_udp(two_hosts, capsys):
     with capsys.disabled():
         print(f"\n  two hosts over veth, {how}: RMS {m.get('position_error_rms_arcsec')}\", "
               f"{crossed} bytes crossed, {m.get('run_wall_time_s')} s wall")
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     # every sample went plant -> observer/controller -> plant across the link
     assert crossed > 2000 * 3 * 60
     off, _ = simulate(Scenario(**over))

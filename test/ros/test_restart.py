@@ -13,7 +13,7 @@ SAME = ('position_error_rms_arcsec', 'position_error_max_arcsec', 'voltage_rms',
 
 def assert_same_as_offline(m, sc):
     off, _ = simulate(sc)
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     diag = {k: m.get(k) for k in ('resent_samples', 'observer_gaps', 'observer_resyncs',
                                   'observer_voltage_mismatch', 'degraded_entries')}
     for key in SAME:
@@ -62,7 +62,7 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
     sc = Scenario(duration_s=7.0, settle_s=1.0, delay_compensation=compensation,
                   command_delay_steps=int(compensation))
     m = run_graph(sc, domain_id=domain, progress=False, faults=[('observer', 2.5)])
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     assert m['restarts'] == {'observer': 1}
     assert m['degraded_entries'] == 1 and m['degraded_exits'] == 1
     assert m['degraded_commands'] > 100
@@ -93,7 +93,7 @@ def assert_realtime_accounting(m, sc):
     into the safe state seen as a run of 0 V in the applied voltage (recorded from the
     plant's topic, a count independent of the plant's own)."""
     n = int(round(sc.duration_s * sc.rate_hz))
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     assert m['sim_time_s'] == pytest.approx(sc.duration_s)
     assert m['answered_commands'] + m['missed_commands'] == n - 1, m
     assert m['answered_commands'] <= m['commands_received'], m

@@ -94,7 +94,7 @@ def test_a_plant_resuming_from_its_checkpoint_ends_on_sigterm(tmp_path, domain, 
     run_dir = tmp_path / 'run'
     run_dir.mkdir()
     m = run_graph(sc, domain_id=domain, progress=False, log_dir=str(run_dir))
-    assert 'failure' not in m, m
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     ckpt = run_dir / 'plant.ckpt'
     assert ckpt.exists()
     params = tmp_path / 'p.yaml'

@@ -97,3 +97,46 @@ def test_the_two_axes_file_loads_with_its_per_axis_values():
     alt = sc.for_axis('altitude')
     assert (alt.J_load, alt.wind_constant_torque, sc.J_load) == (1.5e5, 100.0, 3.0e5)
     assert sc.reference == 'star'
+
+
+def test_two_axes_are_chosen_by_axes_and_refuse_faults_and_checkpoints():
+    sc = Scenario(axes='azimuth,altitude', **{'altitude.J_load': 1.0e5})
+    assert sc.axis_names == ('azimuth', 'altitude')
+    az, alt = sc.axis_scenarios()
+    assert (az.axis, alt.axis, alt.J_load, az.axes, alt.axes) == (
+        'azimuth', 'altitude', 1.0e5, '', '')
+    assert Scenario().axis_names == ('azimuth',)
+    assert Scenario(axis='altitude').axis_names == ('altitude',)
+    with pytest.raises(ConfigError, match="'axes' must be one of"):
+        Scenario(axes='altitude,azimuth')
+    for key, val in (('command_drop_probability', 0.1), ('encoder_extra_delay_s', 0.002),
+                     ('checkpoint_file', '/tmp/x.ckpt')):
+        with pytest.raises(ConfigError, match=f"parameter '{key}' must be .* with axes"):
+            Scenario(axes='azimuth,altitude', **{key: val})
+
+
+def test_per_axis_values_survive_the_parameter_file_the_launcher_writes():
+    import yaml
+    from lamost_mount.core.config import to_param_file
+    sc = Scenario({'altitude.J_load': 1.5e5, 'altitude.wind_gust_amplitude': 150.0,
+                   'altitude.hosm_gain': 20.0, 'azimuth.Fc': 250.0}, axes='azimuth,altitude')
+    text = to_param_file(sc)
+    data = yaml.safe_load(text)
+    assert data['plant']['ros__parameters']['altitude'] == {'wind_gust_amplitude': 150.0}
+    assert data['controller']['ros__parameters']['altitude'] == {'hosm_gain': 20.0}
+    back = Scenario(parse_param_file(data))
+    assert back.per_axis() == sc.per_axis() and back.as_dict() == sc.as_dict()
+
+
+def test_joined_outputs_go_out_when_every_axis_answered_in_order_once():
+    from lamost_mount.core.loop.axes import Joined
+    one = Joined(1)
+    assert one.add([[(3, 'a'), (4, 'b')]]) == [(3, ((3, 'a'),)), (4, ((4, 'b'),))]
+    j = Joined(2)
+    assert j.add([[(1, 'az1')], []]) == []
+    assert j.add([[], [(1, 'alt1')]]) == [(1, ((1, 'az1'), (1, 'alt1')))]
+    # sample 2 only on azimuth, then 3 on both: 2 can no longer complete, dropped
+    assert j.add([[(2, 'az2'), (3, 'az3')], [(3, 'alt3')]]) == [
+        (3, ((3, 'az3'), (3, 'alt3')))]
+    assert j.unmatched == 1 and j.parts == {}
+    assert j.add([[(3, 'az3')], [(3, 'alt3')]]) == [(3, ((3, 'az3'), (3, 'alt3')))]  # re-sent

@@ -83,3 +83,41 @@ def test_other_layouts_do_not_match():
         assert not t.matches(serialize_message(m))
     traj = JointTrajectory(joint_names=[JOINT], points=[JointTrajectoryPoint(), ])
     assert not Template('trajectory').matches(serialize_message(traj))   # empty arrays
+
+
+TWO = ('azimuth', 'altitude')
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp, value, value, value, value)
+def test_two_joint_templates_equal_rclpy(ns, p0, p1, v0, v1):
+    t = Template('joint_state', TWO)
+    m = deserialize_message(t.pack(ns, position=[p0, p1], velocity=[v0, v1]), JointState)
+    assert list(m.name) == list(TWO) and m.header.frame_id == 'mount'
+    assert list(m.position) == [p0, p1] and list(m.velocity) == [v0, v1]
+    typed = serialize_message(m)
+    assert t.matches(typed) and t.read_joints(typed, 'position', 'velocity') == [
+        (p0, v0), (p1, v1)]
+    tr = Template('trajectory', TWO)
+    data = tr.pack(ns, position=[p0, p1], velocity=[v0, v1], acceleration=[1.0, 2.0],
+                   effort=[3.0, 4.0], age_ns=7)
+    (pt,) = deserialize_message(data, JointTrajectory).points
+    assert list(pt.effort) == [3.0, 4.0] and list(pt.accelerations) == [1.0, 2.0]
+    assert tr.matches(serialize_message(deserialize_message(data, JointTrajectory)))
+    assert not Template('joint_state').matches(typed)     # one-joint layout
+
+
+def test_wire_reads_each_axis_by_name_and_component():
+    from lamost_mount.ros.wire import Wire
+    w = Wire(TWO)
+    m = deserialize_message(w.voltages(5, [1.5, -2.5]), Vector3Stamped)
+    assert (m.vector.x, m.vector.y, m.vector.z) == (1.5, -2.5, 0.0)   # x azimuth, y altitude
+    assert w.vector(serialize_message(m)) == (5, (1.5, -2.5))
+    acc = deserialize_message(w.angular_vector(w.ACCEL, 5, [0.1, 0.2]), AccelStamped)
+    assert (acc.accel.angular.z, acc.accel.angular.y) == (0.1, 0.2)  # about each axis
+    # a foreign publisher: other joint order, an extra joint -> rclpy's deserializer
+    other = JointState(name=['altitude', 'dome', 'azimuth'], position=[2.0, 9.0, 1.0],
+                       velocity=[0.2, 9.0, 0.1])
+    assert w.joint(serialize_message(other))[1] == [(1.0, 0.1), (2.0, 0.2)]
+    assert w.joint(serialize_message(JointState(name=['azimuth'], position=[1.0],
+                                                velocity=[0.0]))) is None  # no altitude

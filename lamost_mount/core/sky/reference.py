@@ -122,4 +122,4 @@ def describe(sky, sc):
                 f'{math.degrees(sky.peak_accel[name]):.3g} deg/s^2')
     return (f'star track: {sky.name} (RA {sky.ra_deg:.5f}, Dec {sky.dec_deg:.5f} deg) from '
             f'{sc.site} at {sc.star_start_utc} UTC for {sc.duration_s:g} s; '
-            f'{axis("azimuth")}; {axis("altitude")}; driven axis {sc.axis}')
+            f'{axis("azimuth")}; {axis("altitude")}; driven: {",".join(sc.axis_names)}')
