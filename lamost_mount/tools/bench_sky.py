@@ -19,34 +19,43 @@ CONTROLLERS = (('hosm', 'HOSM + observer'), ('pip', 'PI-P (robust)'))
 
 def sky_rows(duration, settle, seeds):
     """One row per (target, axis): peak rate, offline RMS/max per controller, and
-    the lockstep graph's RMS for HOSM (seed 1) beside the offline one."""
+    the lockstep graph's RMS for HOSM (seed 1) beside the offline one - both axes
+    in one run of the three nodes."""
     rows = []
     for target, what in TARGETS:
-        for axis in ('azimuth', 'altitude'):
-            base = Scenario(reference='star', star_target=target, axis=axis,
-                            duration_s=duration, settle_s=settle)
-            print(f'  sky: {target}, {axis}', file=sys.stderr, flush=True)
-            try:
-                sky = sky_of(base)
-            except ConfigError as exc:
-                rows.append({'target': target, 'what': what, 'axis': axis, 'refused': str(exc)})
-                continue
-            base, ref = on_track(base, sky)
+        base = Scenario(reference='star', star_target=target, axes='azimuth,altitude',
+                        duration_s=duration, settle_s=settle)
+        print(f'  sky: {target}', file=sys.stderr, flush=True)
+        try:
+            sky = sky_of(base)
+        except ConfigError as exc:
+            rows.extend({'target': target, 'what': what, 'axis': axis, 'refused': str(exc)}
+                        for axis in base.axis_names)
+            continue
+        per_axis, refs, start = [], [], {}
+        for axis in base.axis_names:
+            sc_axis, ref = on_track(base.for_axis(axis), sky)
+            if axis == 'altitude':
+                start['altitude.altitude_start_deg'] = sc_axis.altitude_start_deg
             row = {'target': target, 'what': what, 'axis': axis,
                    'peak_rate_deg_s': math.degrees(sky.peak_rate[axis]),
                    'start_deg': math.degrees(ref.origin) % 360.0}
             offline = {}
             for law, _ in CONTROLLERS:
-                offline[law] = [simulate(base.replace(controller=law, seed=s),
+                offline[law] = [simulate(sc_axis.replace(controller=law, seed=s),
                                          reference_obj=ref)[0] for s in seeds]
                 row[law] = {k: float(np.mean([m[f'position_error_{k}_arcsec']
                                               for m in offline[law]])) for k in ('rms', 'max')}
-            if STOP.is_set():
-                return rows
-            m = run_graph(base.replace(controller='hosm', seed=seeds[0]), progress=False,
-                          reference_obj=[ref])
-            row['graph_rms'] = m.get('position_error_rms_arcsec', float('nan'))
-            row['graph_equal'] = (row['graph_rms'] ==
-                                  offline['hosm'][0]['position_error_rms_arcsec'])
-            rows.append(row)
+            row['offline_hosm_seed1'] = offline['hosm'][0]['position_error_rms_arcsec']
+            per_axis.append(row)
+            refs.append(ref)
+        if STOP.is_set():
+            return rows
+        m = run_graph(base.replace(controller='hosm', seed=seeds[0], **start), progress=False,
+                      reference_obj=refs)
+        for row in per_axis:
+            got = m.get('axes', {}).get(row['axis'], {})
+            row['graph_rms'] = got.get('position_error_rms_arcsec', float('nan'))
+            row['graph_equal'] = row['graph_rms'] == row.pop('offline_hosm_seed1')
+        rows.extend(per_axis)
     return rows

@@ -152,9 +152,10 @@ def _faults(rows):
 
 
 def sky_table(rows):
-    lines = ['', '**star tracks** (Xinglong, from 2026-12-16T13:00:00 UTC, one axis driven at '
-             'a time; offline mean over the seeds; lockstep graph: HOSM, seed 1, and whether '
-             'it equals the offline run bit for bit)', '',
+    lines = ['', '**star tracks** (Xinglong, from 2026-12-16T13:00:00 UTC; offline: each '
+             'axis its own loop, mean over the seeds; lockstep graph: both axes in the same '
+             'three nodes, HOSM, seed 1, and whether each axis equals its offline run bit for '
+             'bit)', '',
              '| target | axis | start deg | peak rate deg/s | HOSM RMS ″ | HOSM max ″ | '
              'PI-P RMS ″ | PI-P max ″ | lockstep graph RMS ″ |',
              '|---|---|---|---|---|---|---|---|---|']

@@ -62,9 +62,10 @@ def cdr_stamp_ns(data):
 
 
 def _position(data):
-    from ..ros.wire import point
-    p = point(data)
-    return None if p is None else p[1]
+    """The azimuth position of a truth or reference message (any joints)."""
+    from ..ros.wire import DEFAULT
+    p = DEFAULT.point(data)
+    return None if p is None else p[1][0][0]
 
 
 class TrackingError:
