@@ -360,7 +360,10 @@ class GraphRun:
         if not self._handle_deaths(rec, sim_now):
             return False
         if self.wall() > self.timeout_s:
-            self.failure = f'run timed out after {self.timeout_s:.0f} s'
+            self.failure = (f'run timed out after {self.timeout_s:.0f} s (plant finished: '
+                            f"{rec.plant_status().get('finished')}, truth samples recorded: "
+                            f'{rec.truth_samples()} of {self.n_steps}, per topic: '
+                            f'{ {k: len(v) for k, v in rec.raw.items()} })')
             return False
         self._show_progress(rec)
         return True

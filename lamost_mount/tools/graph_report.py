@@ -81,7 +81,9 @@ def _score(run, rec):
     m, _, col = scored[sc.axis_names[0]]
     m['axis'] = sc.axis_names[0]
     if len(scored) > 1:
-        m['axes'] = {axis: dict(s[0], axis=axis) for axis, s in scored.items()}
+        m['axes'] = {axis: dict(s[0], axis=axis, applied_voltage_max_abs=max(
+            (abs(v[0]) for v in rec.series(('applied_voltage',), axis)['applied_voltage']
+             .values()), default=0.0)) for axis, s in scored.items()}
     run._note_returns(rec)
     series = rec.series() if run.events else {}
     m['interruptions'] = [ev.report() for ev in score(run.events, series, col, sc)]

@@ -54,3 +54,19 @@ def test_both_axes_on_a_star_track_in_the_same_three_nodes_reproduce_offline(dom
     assert len(cmds) == 1500               # one command per sample (a re-sent one again)
     assert any(c.x != c.y for c in cmds.values()) and all(c.z == 0.0 for c in cmds.values())
     assert_no_node_left(domain)
+
+
+def test_both_axes_in_realtime_keep_the_schedule_and_the_limits(domain):
+    """Realtime, both axes in one container process at 200 Hz: the plant runs its whole
+    schedule, each axis is scored, no voltage beyond the limit reaches either motor."""
+    import math
+    sc = Scenario(axes='azimuth,altitude', mode='realtime', rate_hz=200.0, duration_s=3.0,
+                  settle_s=1.0)
+    m = run_graph(sc, domain_id=domain, progress=False, layout='container')
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
+    assert m['mode'] == 'realtime' and m['sim_time_s'] == 3.0
+    assert list(m['axes']) == ['azimuth', 'altitude']
+    assert all(math.isfinite(a['position_error_rms_arcsec']) for a in m['axes'].values())
+    for a in m['axes'].values():
+        assert 0.0 < a['applied_voltage_max_abs'] <= sc.voltage_limit
+    assert_no_node_left(domain)
