@@ -136,7 +136,10 @@ class Template:
         self.joints = tuple(joints)
         LAYOUTS[layout](w, self.joints)
         self.template, self.min_len = w.bytes()
-        self.offsets = w.offsets
+        self.joint_offsets = {k: v for k, v in w.offsets.items() if isinstance(v, list)}
+        # one joint: every number at one offset (the arrays' single elements)
+        self.offsets = {k: v[0] if isinstance(v, list) and len(self.joints) == 1 else v
+                        for k, v in w.offsets.items()}
         self.buf = bytearray(self.template)
         # what a message of this layout has besides its numbers: the counts and the
         # strings (our frame id, our joints); padding bytes may hold anything
@@ -144,20 +147,20 @@ class Template:
 
     def pack(self, stamp_ns, **values):
         """The bytes of one message: stamp [ns] and the named numbers (a per-joint
-        array: one value per joint, or a number when there is one joint)."""
+        array: a list of one value per joint; with one joint also a number)."""
         b, o = self.buf, self.offsets
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
         struct.pack_into('<iI', b, o['sec'], sec, nsec)
         for name, v in values.items():
-            off = o.get(name) if name != 'age_ns' else o['age_sec']
             if name == 'age_ns':
-                struct.pack_into('<iI', b, off, *divmod(v, 1_000_000_000))
-            elif isinstance(off, list):
-                for at, x in zip(off, v if isinstance(v, (tuple, list)) else (v,),
-                                 strict=True):
+                struct.pack_into('<iI', b, o['age_sec'], *divmod(v, 1_000_000_000))
+                continue
+            off = o[name]
+            if isinstance(off, list):                 # several joints: one value each
+                for at, x in zip(off, v, strict=True):
                     struct.pack_into('<d', b, at, x)
             else:
-                struct.pack_into('<d', b, off, v)
+                struct.pack_into('<d', b, off, v[0] if isinstance(v, list) else v)
         return bytes(b)
 
     def matches(self, data):
@@ -179,7 +182,7 @@ class Template:
 
     def read_joints(self, data, *names):
         """Per joint, the tuple of the named per-joint numbers."""
-        o = self.offsets
+        o = self.joint_offsets
         return [tuple(struct.unpack_from('<d', data, o[n][i])[0] for n in names)
                 for i in range(len(self.joints))]
 
