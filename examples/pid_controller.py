@@ -2,13 +2,14 @@
 """A user's own controller for the emulated mount, written against the topics alone.
 
 It uses nothing of lamost_mount: it subscribes to the observer's estimate
-(/mount/observer/state, trajectory_msgs/JointTrajectory: one point for joint
-'azimuth' with position [rad], velocity [rad/s], acceleration [rad/s^2]) and
-answers each estimate with a drive voltage on /mount/drive_voltage
-(geometry_msgs/Vector3Stamped, vector.x [V]) stamped with the estimate's own stamp
-- the sample time the command acts from. The law: a PID on the position error
-with velocity feed-forward, saturated at the drive limit; the reference is the
-paper's sine, 10" sin t + 10", computed from the stamp.
+(/mount/observer/state, trajectory_msgs/JointTrajectory: one point with, per joint
+'azimuth' and, in a two-axis run, 'altitude', position [rad], velocity [rad/s],
+acceleration [rad/s^2]) and answers each estimate with the drive voltages on
+/mount/drive_voltage (geometry_msgs/Vector3Stamped, vector.x azimuth, vector.y
+altitude [V]) stamped with the estimate's own stamp - the sample time the command
+acts from. The law, per joint: a PID on the position error with velocity
+feed-forward, saturated at the drive limit; the reference is the paper's sine,
+10" sin t + 10", computed from the stamp.
 
     python examples/pid_controller.py --ros-args -p kp:=5.3e6 -p ki:=8.4e7 -p kd:=1e5
 
@@ -26,12 +27,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from trajectory_msgs.msg import JointTrajectory
 
 ARCSEC = math.pi / 648000.0
+COMPONENT = {'azimuth': 'x', 'altitude': 'y'}     # each axis's voltage in the command
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
 class PidController(Node):
-    """PID with velocity feed-forward on the observer's estimate."""
+    """PID with velocity feed-forward on the observer's estimate, one per joint."""
 
     def __init__(self):
         super().__init__('pid_controller')
@@ -40,12 +42,11 @@ class PidController(Node):
             ('voltage_limit', 48.0), ('rate_hz', 1000.0))}
         self.kp, self.ki, self.kd = p['kp'], p['ki'], p['kd']
         self.kff, self.limit, self.ts = p['feedforward'], p['voltage_limit'], 1.0 / p['rate_hz']
-        self.integral = 0.0
+        self.integral = dict.fromkeys(COMPONENT, 0.0)
         self.last = None                                  # the last stamp answered
         self.pub = self.create_publisher(Vector3Stamped, '/mount/drive_voltage', QOS)
         self.create_subscription(JointTrajectory, '/mount/observer/state', self.on_state, QOS)
         self.cmd = Vector3Stamped()
-        self.cmd.header.frame_id = 'azimuth'
 
     @staticmethod
     def reference(t):
@@ -54,23 +55,32 @@ class PidController(Node):
 
     def on_state(self, msg):
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        if not msg.points or 'azimuth' not in msg.joint_names or stamp == self.last:
+        joints = [j for j in msg.joint_names if j in COMPONENT]
+        if not msg.points or not joints or stamp == self.last:
             return
-        i = list(msg.joint_names).index('azimuth')
-        pos, vel = msg.points[0].positions[i], msg.points[0].velocities[i]
-        if not (math.isfinite(pos) and math.isfinite(vel)):
+        pt = msg.points[0]
+        names = list(msg.joint_names)
+        states = {j: (pt.positions[names.index(j)], pt.velocities[names.index(j)])
+                  for j in joints}
+        if not all(math.isfinite(x) for pv in states.values() for x in pv):
             return
         k, k1 = self.reference(stamp[0] + stamp[1] * 1e-9)
-        e, ed = k - pos, k1 - vel
-        u_raw = self.kp * e + self.ki * (self.integral + self.ts * e) + self.kd * ed + \
-            self.kff * k1
-        u = max(-self.limit, min(self.limit, u_raw))
-        if u == u_raw or e * u_raw < 0:                  # anti-windup: conditional
-            self.integral += self.ts * e
+        self.cmd.vector.x = self.cmd.vector.y = self.cmd.vector.z = 0.0
+        for joint, (pos, vel) in states.items():
+            setattr(self.cmd.vector, COMPONENT[joint], self.law(joint, k - pos, k1 - vel, k1))
         self.last = stamp
         self.cmd.header.stamp = msg.header.stamp
-        self.cmd.vector.x = u
+        self.cmd.header.frame_id = joints[0] if len(joints) == 1 else 'mount'
         self.pub.publish(self.cmd)
+
+    def law(self, joint, e, ed, k1):
+        """The saturated PID + feed-forward of one joint [V]."""
+        u_raw = self.kp * e + self.ki * (self.integral[joint] + self.ts * e) + \
+            self.kd * ed + self.kff * k1
+        u = max(-self.limit, min(self.limit, u_raw))
+        if u == u_raw or e * u_raw < 0:                  # anti-windup: conditional
+            self.integral[joint] += self.ts * e
+        return u
 
 
 def main():

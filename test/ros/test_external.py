@@ -41,3 +41,15 @@ def test_a_foreign_pid_drives_the_realtime_graph(domain):
     print(f"\n  foreign PID, realtime 250 Hz + compensation: RMS "
           f"{m['position_error_rms_arcsec']:.4f}\", late {m['late_commands']}")
     assert_no_node_left(domain)
+
+
+def test_a_foreign_pid_drives_both_axes(domain):
+    """Two axes: the foreign node finds both joints in the observer's estimate and
+    answers with one voltage per axis (x azimuth, y altitude); both axes track."""
+    sc = Scenario(axes='azimuth,altitude', duration_s=3.0, settle_s=1.0)
+    m = run_graph(sc, domain_id=domain, progress=False, external={'controller': PID})
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
+    assert m['samples_missing'] == 0 and m['controller_commands'] == 0
+    for axis, a in m['axes'].items():
+        assert a['position_error_rms_arcsec'] < 0.03, (axis, a['position_error_rms_arcsec'])
+    assert_no_node_left(domain)
