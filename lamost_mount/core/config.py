@@ -383,10 +383,10 @@ def defaults():
     return {p.name: p.default for p in PARAMS}
 
 
-#: what a run with more than one axis cannot have yet (each would need its own streams
-#: joined per sample in the nodes): injected faults and the plant's checkpoint
+#: what a run with more than one axis cannot have yet: the injected link faults (a
+#: lost message loses every axis's sample, the offline loops of the axes are separate)
 SINGLE_AXIS_ONLY = ('command_drop_probability', 'command_extra_delay_s',
-                    'encoder_drop_probability', 'encoder_extra_delay_s', 'checkpoint_file')
+                    'encoder_drop_probability', 'encoder_extra_delay_s')
 
 
 def check_axes(values):
@@ -396,7 +396,7 @@ def check_axes(values):
     for key in SINGLE_AXIS_ONLY:
         if values[key] != SCHEMA[key].default:
             raise ConfigError(f"parameter '{key}' must be {SCHEMA[key].default!r} with "
-                              f"axes {values['axes']!r} (faults and checkpoints are "
+                              f"axes {values['axes']!r} (injected link faults are "
                               f'single-axis only), got {values[key]!r}')
 
 

@@ -27,7 +27,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory
 
-from ..core.config import PLANT
+from ..core.config import PLANT, ConfigError
 from ..core.loop.checkpoint import load_checkpoint, save_checkpoint, snapshot
 from ..core.loop.drive import DrivePath
 from .diagnostics import HopLatency, Trace, percentiles, publish_status
@@ -129,17 +129,35 @@ class PlantNode(Node):
             self._publish_sample()
 
     # ------------------------------------------------------------------ restart
+    def _state(self):
+        """The checkpoint's content: the drive's state (several axes: each one's)."""
+        if len(self.drives) == 1:
+            return self.drive.state()
+        return dict(k=self.drive.k, axes=[d.state() for d in self.drives])
+
     def _load(self, path):
         with open(path, 'rb') as fh:
-            self.drive.restore(load_checkpoint(fh))
+            st = load_checkpoint(fh)
+        states = st.get('axes', [st])
+        if len(states) != len(self.drives):
+            raise ConfigError(f"parameter 'checkpoint_file': {path} holds {len(states)} "
+                              f'axes, this run has {len(self.drives)}; remove the file')
+        for drive, state in zip(self.drives, states):
+            drive.restore(state)
         self.k0 = self.drive.k
         self.resume = Resume(self, self.sclock, self.lead)
 
     def _replay(self):
+        """Each axis's drive through the commands since the checkpoint (in step: the
+        same samples), publishing what the dead process may not have."""
         first = self.drive.k
-        for k, truth, j, volts in self.drive.replay(self.resume.take()):   # one axis
-            self._send_truth(k, [truth])            # the dead process may not have
-            self._publish_applied(j, [volts])       # published these
+        history = self.resume.take()                 # sample -> volts per axis
+        steps = [d.replay({j: v[i] for j, v in history.items()})
+                 for i, d in enumerate(self.drives)]
+        for per_axis in zip(*steps):
+            k, _, j, _ = per_axis[0]
+            self._send_truth(k, [step[1] for step in per_axis])
+            self._publish_applied(j, [step[3] for step in per_axis])
         self.k0 = self.drive.k
         self.resume = None
         self.get_logger().warn(f'resumed from the checkpoint at sample {first}, replayed '
@@ -151,7 +169,7 @@ class PlantNode(Node):
         sample draws its noise): the snapshot now, the file written behind the
         critical output."""
         if self.sc.checkpoint_file and self.drive.k >= self._next_checkpoint:
-            data = snapshot(self.drive.state())
+            data = snapshot(self._state())
             self.later.append(lambda: save_checkpoint(self.sc.checkpoint_file, data))
             self._next_checkpoint = self.drive.k + self.sc.checkpoint_every
 

@@ -21,16 +21,16 @@ class Resume:
 
     def __init__(self, node, sclock, lead):
         self.node, self.sclock, self.lead = node, sclock, lead
-        self.history = {}                    # sample answered -> volts
+        self.history = {}                    # sample answered -> volts per axis
         self.mark = (0, time.monotonic())
         self.matched_at = None
         self.sub = node.create_subscription(Vector3Stamped, TOPICS['drive_voltage'],
                                             self._on_history, RECORD_QOS)
 
     def _on_history(self, msg):
-        u = msg.vector.x
-        if self.node.drive.check(u) is None:
-            self.history[self.sclock.index(msg.header.stamp) - self.lead] = u
+        volts = tuple(getattr(msg.vector, c) for c in self.node.wire.volt)
+        if all(d.check(u) is None for d, u in zip(self.node.drives, volts)):
+            self.history[self.sclock.index(msg.header.stamp) - self.lead] = volts
 
     def complete(self):
         """The history arrived: it reaches the checkpoint's sample and no new sample

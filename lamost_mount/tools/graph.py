@@ -231,7 +231,7 @@ class GraphRun:
     ``reference_obj``: the scenario's reference of each axis (a list, in order) when
     the caller has it already (a star track: computing it again costs seconds);
     the score takes the samples the controller did not publish (it was dead) from
-    it. A run of more than one axis is never respawned (no checkpoints)."""
+    it."""
 
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                  layout=None, container=False, record=None, plot=None, faults=(),
@@ -251,7 +251,7 @@ class GraphRun:
         self.reference_obj = reference_obj
         self.record, self.plot, self.monitor = record, plot, monitor
         self.scheduling = scheduling or {}       # {process or '*': {env var: value}}
-        self.respawn = respawn and self.layout != 'container' and len(sc.axis_names) == 1
+        self.respawn = respawn and self.layout != 'container'
         self.node_prefix = node_prefix
         self.domain = pick_domain_id(domain_id)
         self.n_steps = int(round(sc.duration_s * sc.rate_hz))

@@ -150,9 +150,6 @@ def launch(args):
     try:
         sc = scenario_from_args(args)
         faults = parse_faults(args.fault)
-        if faults and len(sc.axis_names) > 1:
-            raise ConfigError('--fault: a run of more than one axis has no restarts '
-                              '(no plant checkpoint); kill a node of a one-axis run')
         scheduling = parse_scheduling(args)
         external = parse_external(args.external)
     except ConfigError as exc:

@@ -45,6 +45,22 @@ def test_lockstep_node_killed_and_restarted_leaves_the_run_unchanged(domain, nod
     assert_no_node_left(domain)
 
 
+@pytest.mark.parametrize('node', ['controller', 'plant'])
+def test_two_axes_node_killed_and_restarted_leave_both_axes_unchanged(domain, node):
+    """Both axes: the plant's checkpoint holds each axis's drive and replays each
+    axis's voltage from the commands' history; each axis continues exactly."""
+    sc = Scenario({'altitude.J_load': 1.5e5}, axes='azimuth,altitude', duration_s=2.5,
+                  settle_s=1.0)
+    m = run_graph(sc, domain_id=domain, progress=False, faults=[(node, 1.2)])
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
+    assert m['restarts'] == {node: 1} and list(m['axes']) == ['azimuth', 'altitude']
+    for axis, got in m['axes'].items():
+        off, _ = simulate(sc.for_axis(axis))
+        for key in SAME:
+            assert got[key] == off[key], (axis, key)
+    assert_no_node_left(domain)
+
+
 @pytest.mark.parametrize('compensation', [False, True])
 def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation):
     """Observer killed: the controller drives on its degraded law, the launcher

@@ -99,7 +99,7 @@ def test_the_two_axes_file_loads_with_its_per_axis_values():
     assert sc.reference == 'star'
 
 
-def test_two_axes_are_chosen_by_axes_and_refuse_faults_and_checkpoints():
+def test_two_axes_are_chosen_by_axes_and_refuse_injected_link_faults():
     sc = Scenario(axes='azimuth,altitude', **{'altitude.J_load': 1.0e5})
     assert sc.axis_names == ('azimuth', 'altitude')
     az, alt = sc.axis_scenarios()
@@ -109,10 +109,10 @@ def test_two_axes_are_chosen_by_axes_and_refuse_faults_and_checkpoints():
     assert Scenario(axis='altitude').axis_names == ('altitude',)
     with pytest.raises(ConfigError, match="'axes' must be one of"):
         Scenario(axes='altitude,azimuth')
-    for key, val in (('command_drop_probability', 0.1), ('encoder_extra_delay_s', 0.002),
-                     ('checkpoint_file', '/tmp/x.ckpt')):
+    for key, val in (('command_drop_probability', 0.1), ('encoder_extra_delay_s', 0.002)):
         with pytest.raises(ConfigError, match=f"parameter '{key}' must be .* with axes"):
             Scenario(axes='azimuth,altitude', **{key: val})
+    assert Scenario(axes='azimuth,altitude', checkpoint_file='/tmp/x.ckpt').checkpoint_file
 
 
 def test_per_axis_values_survive_the_parameter_file_the_launcher_writes():
