@@ -3,7 +3,8 @@
 Every data topic is stamped with the time of the encoder sample it derives from
 (t_k = k / rate_hz, the plant's /clock); with delay compensation the observer's
 outputs and the command are stamped t_k+1 (the time they are for). A
-JointTrajectory here holds one point for joint 'azimuth': positions [rad],
+JointTrajectory here holds one point for the run's joints ('azimuth'; with two
+axes 'azimuth', 'altitude', one array entry each): positions [rad],
 velocities [rad/s], accelerations [rad/s^2], effort = disturbance torque at the
 motor shaft [N*m]; on /mount/observer/state, time_from_start is the age of the
 estimate (time since the observer started or restarted it). docs/topics.md
