@@ -242,7 +242,7 @@ class PlantNode(Node):
             refused = [d.offer(idx, u) for d, u in zip(self.drives, volts)][0]
             if refused:
                 drive.stats[refused] += 1
-            elif drive.latest is not None and drive.latest[0] == idx:
+            elif drive.newest == idx:
                 self._note_latency(idx, info)
             return
         if self.finished or not self.started:

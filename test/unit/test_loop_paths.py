@@ -111,6 +111,33 @@ def test_drive_path_refuses_and_holds_in_realtime():
     assert d.stats['safe_state_entries'] == 1 and d.safe_state
 
 
+def test_realtime_drive_applies_a_command_at_the_tick_of_its_stamp():
+    """Compensation over D = 2 samples: the command answering sample j is stamped j+2;
+    one that came within a period waits for tick j+2 (the voltage the observer
+    predicted with) instead of acting early; late = not there at its tick."""
+    sc = Scenario(mode='realtime', rate_hz=250.0, delay_compensation=True,
+                  delay_compensation_steps=2)
+    d = DrivePath(sc)
+    applied = []
+    for k in range(6):
+        d.published = k - 1
+        if k >= 1 and k != 3:                  # the command answering k-1 came in time
+            assert d.offer(k - 1, float(k - 1)) is None
+        u, _ = d.tick()
+        applied.append(u)
+        d.published = k
+        d.advance(u)
+    # tick k applies the command answering k-2; the one answering 2 never came: at
+    # tick 4 the one answering 1 stays (late), tick 5 applies the one answering 3
+    assert applied == [0.0, 0.0, 0.0, 1.0, 1.0, 3.0]
+    assert d.stats['late_commands'] == 1 and d.answered == 4
+    one = DrivePath(Scenario(mode='realtime', rate_hz=250.0))   # no compensation: next tick
+    one.advance(one.tick()[0])
+    one.published = 0
+    one.offer(0, 7.0)
+    assert one.tick()[0] == 7.0 and one.stats['late_commands'] == 0
+
+
 def test_offline_loop_refuses_compensation_without_one_sample_of_delay():
     with pytest.raises(ConfigError, match='delay_compensation'):
         ServoLoop(Scenario(mode='realtime', delay_compensation=True))

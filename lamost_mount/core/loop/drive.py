@@ -11,8 +11,13 @@ scoring), takes the command that answers it and applies a voltage over
   hold), clamps and slew-limits it, and knows that voltage from now on (the
   observer's prediction uses it); then the plant steps to k+1;
 * ``realtime``: commands arrive any time (:meth:`DrivePath.offer`); at each tick
-  the drive applies the newest valid one, or 0 V - its safe state - when there
-  was none for ``command_timeout_periods`` samples (:meth:`DrivePath.tick`).
+  the drive applies the newest valid one that is due, or 0 V - its safe state -
+  when there was none for ``command_timeout_periods`` samples
+  (:meth:`DrivePath.tick`). A command is due at the tick of its stamp: the one
+  answering sample j is stamped j + lead (``lead``: the delay compensation's D
+  samples; at least the one sample a message takes), so with D = 2 a command that
+  came within one period waits a tick - the voltage the observer predicted with -
+  instead of acting early.
 
 Every command is checked first: non-finite or absurd (beyond
 ``absurd_command_factor`` x ``voltage_limit``) ones are refused and counted,
@@ -55,7 +60,10 @@ class DrivePath:
         self.u_hold = 0.0                    # newest command that arrived
         self.planned = deque([0.0] * self.n_delay)
         self.delayed = HeldQueue(sc.command_extra_delay_s)
-        self.latest = None                   # realtime: (sample answered, volts)
+        self.latest = None                   # realtime: (sample answered, volts) applied
+        self.queue = deque()                 # realtime: taken commands not yet due
+        self.newest = -1                     # realtime: newest sample a command answered
+        self.due_lag = max(1, sc.lead)       # realtime: answering j, due at tick j + due_lag
         self.published = -1                  # realtime: newest sample out
         self.answered = 0                    # realtime: samples answered, in order
         self.safe_state = False
@@ -127,12 +135,20 @@ class DrivePath:
         return self._take(idx, u)
 
     def _take(self, idx, u):
-        if self.latest is not None and idx <= self.latest[0]:
+        if idx <= self.newest:
             return 'rejected_stale'
         if idx < self.n_steps - 1:
             self.answered += 1               # indices only increase: each one once
-        self.latest = (idx, u)
+        self.newest = idx
+        self.queue.append((idx, u))
         return None
+
+    def _due(self, k):
+        """Tick k: the newest command due (answering k - due_lag or before) is the one
+        applied from now on."""
+        q = self.queue
+        while q and q[0][0] <= k - self.due_lag:
+            self.latest = q.popleft()
 
     def release_delayed(self):
         """Realtime: commands held for the injected delay arrive now."""
@@ -146,9 +162,10 @@ class DrivePath:
         safe-state accounting. Returns (volts, entered_safe_state)."""
         k = self.k
         self.release_delayed()
+        self._due(k)
         latest = self.latest
-        if k > 0 and (latest is None or latest[0] < k - 1):
-            self.stats['late_commands'] += 1
+        if k >= self.due_lag and (latest is None or latest[0] < k - self.due_lag):
+            self.stats['late_commands'] += 1     # the command due now had not come
         if latest is not None and self.first_command_tick < 0:
             self.first_command_tick = k
         u, stale = self.voltage()
@@ -165,7 +182,8 @@ class DrivePath:
         when there was none for command_timeout_periods samples (with a slew-rate
         limit the drive ramps down to it)."""
         latest = self.latest
-        stale = latest is None or self.k - 1 - latest[0] >= self.sc.command_timeout_periods
+        stale = latest is None or \
+            self.k - self.due_lag - latest[0] >= self.sc.command_timeout_periods
         return self.plant.limit(0.0 if stale else latest[1], self.ts), stale
 
     def advance(self, u):
@@ -180,11 +198,11 @@ class DrivePath:
 
     # ------------------------------------------------------------------ restart
     STATE = ('k', 'plant', 'encoder', 'link', 'u_hold', 'planned', 'stats', 'latest',
-             'answered', 'first_command_tick')
+             'queue', 'newest', 'answered', 'first_command_tick')
 
     def state(self):
         """Everything a resumed drive needs (checkpoint.py pickles it)."""
-        return dict(version=2, **{name: getattr(self, name) for name in self.STATE})
+        return dict(version=3, **{name: getattr(self, name) for name in self.STATE})
 
     def restore(self, st):
         for name in self.STATE:
@@ -208,6 +226,7 @@ class DrivePath:
                 if j - 1 in history:
                     self._take(j - 1, history[j - 1])
                 self.published = j
+                self._due(j)
                 u, _ = self.voltage()
                 self.advance(u)
                 yield j, s.truth, j, u
