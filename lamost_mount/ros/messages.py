@@ -93,21 +93,6 @@ class SampleClock:
         return self.index(duration)
 
 
-def trajectory_msg():
-    """A JointTrajectory with one point for the azimuth joint (reused per sample)."""
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-    m = JointTrajectory(joint_names=[JOINT], points=[JointTrajectoryPoint()])
-    m.header.frame_id = JOINT
-    return m
-
-
-def set_point(msg, pos, vel, acc, effort=None):
-    pt = msg.points[0]
-    pt.positions, pt.velocities, pt.accelerations = [pos], [vel], [acc]
-    if effort is not None:
-        pt.effort = [effort]
-
-
 def trajectory_sample(msg, check=True, joint=JOINT):
     """(position, velocity, acceleration, effort) of ``joint``'s point, or None (or if
     ``check``, not all finite)."""
