@@ -52,6 +52,7 @@ class RecorderNode(Node):
         self.sclock = SampleClock(rate_hz)
         self.joints = tuple(joints)          # the run's axes: scored one by one
         self.raw = {key: [] for key in RECORDED}
+        self._decoded = {key: [] for key in RECORDED}   # raw[key][i] read: _samples
         self.lock = threading.Lock()
         self.diagnostics = {}
         self.diagnostics_at = {}         # node status name -> monotonic receipt time
@@ -130,16 +131,19 @@ class RecorderNode(Node):
     def series(self, keys=tuple(RECORDED), joint=None):
         """{key: {sample index: value}} of what was recorded so far (every recorded
         topic, or those of ``keys``) for ``joint`` (default: the first)."""
-        joint = joint or self.joints[0]
-        out = {}
-        for key in keys:
-            mtype = RECORDED[key]
-            table = {}
-            for data in list(self.raw[key]):
-                msg = deserialize_message(data, mtype)
-                table[self.sclock.index(msg.header.stamp)] = _value(key, msg, joint)
-            out[key] = table
-        return out
+        i = self.joints.index(joint or self.joints[0])
+        return {key: {k: values[i] for k, values in self._samples(key)} for key in keys}
+
+    def _samples(self, key):
+        """(sample index, value per joint) of every message recorded on ``key`` so far,
+        each deserialised once (every axis and every caller reads the same ones)."""
+        done, raw = self._decoded[key], self.raw[key]
+        n = len(raw)                         # the callbacks append while we read
+        for data in raw[len(done):n]:
+            msg = deserialize_message(data, RECORDED[key])
+            done.append((self.sclock.index(msg.header.stamp),
+                         tuple(_value(key, msg, j) for j in self.joints)))
+        return done[:n]
 
     def score(self, settle_s, n_expected=None, reference_obj=None, joint=None):
         """Metrics of ``joint`` (default: the first) over the samples present on

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..core.config import ConfigError, Scenario
 from ..core.loop.servo import simulate
-from ..core.sky.reference import on_track, sky_of
+from ..core.sky.reference import on_tracks, sky_of
 from .graph import STOP, run_graph
 
 #: (target, what it stands for); start 2026-12-16T13:00:00 UTC, Xinglong
@@ -32,11 +32,10 @@ def sky_rows(duration, settle, seeds):
             rows.extend({'target': target, 'what': what, 'axis': axis, 'refused': str(exc)}
                         for axis in base.axis_names)
             continue
-        per_axis, refs, start = [], [], {}
-        for axis in base.axis_names:
-            sc_axis, ref = on_track(base.for_axis(axis), sky)
-            if axis == 'altitude':
-                start['altitude.altitude_start_deg'] = sc_axis.altitude_start_deg
+        base, refs = on_tracks(base, sky)
+        per_axis = []
+        for axis, ref in zip(base.axis_names, refs):
+            sc_axis = base.for_axis(axis)
             row = {'target': target, 'what': what, 'axis': axis,
                    'peak_rate_deg_s': math.degrees(sky.peak_rate[axis]),
                    'start_deg': math.degrees(ref.origin) % 360.0}
@@ -48,10 +47,9 @@ def sky_rows(duration, settle, seeds):
                                               for m in offline[law]])) for k in ('rms', 'max')}
             row['offline_hosm_seed1'] = offline['hosm'][0]['position_error_rms_arcsec']
             per_axis.append(row)
-            refs.append(ref)
         if STOP.is_set():
             return rows
-        m = run_graph(base.replace(controller='hosm', seed=seeds[0], **start), progress=False,
+        m = run_graph(base.replace(controller='hosm', seed=seeds[0]), progress=False,
                       reference_obj=refs)
         for row in per_axis:
             got = m.get('axes', {}).get(row['axis'], {})

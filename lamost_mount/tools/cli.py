@@ -74,19 +74,10 @@ def star_run(sc, ref):
     (sc, None)."""
     if ref != 'star':
         return sc, None
-    from ..core.sky.reference import describe, on_track, sky_of
+    from ..core.sky.reference import describe, on_tracks, sky_of
     sky = sky_of(sc)
     print(describe(sky, sc))
-    if len(sc.axis_names) == 1:
-        sc, track = on_track(sc, sky)
-        return sc, [track]
-    tracks, start = [], {}
-    for axis in sc.axis_names:
-        sc_axis, track = on_track(sc.for_axis(axis), sky)
-        tracks.append(track)
-        if axis == 'altitude':
-            start['altitude.altitude_start_deg'] = sc_axis.altitude_start_deg
-    return sc.replace(**start), tracks
+    return on_tracks(sc, sky)
 
 
 def load_scenario(path=None, **overrides):

@@ -7,6 +7,7 @@ parameter) when the star leaves [``mount_min_altitude_deg``,
 or when either axis needs more than ``mount_max_rate_deg_s`` or
 ``mount_max_accel_deg_s2``.
 """
+import functools
 import math
 from dataclasses import dataclass
 
@@ -53,22 +54,29 @@ def target_of(sc, site):
 
 
 def sky_of(sc):
-    """The :class:`Sky` of a scenario; raises ConfigError if the mount cannot follow."""
-    from .astrometry import altaz
+    """The :class:`Sky` of a scenario; raises ConfigError if the mount cannot follow.
+    The tracks are computed once per star, site, start and duration (a two-axis
+    controller builds one reference per axis from the same tracks)."""
     site = site_of(sc)
-    name, ra, dec = target_of(sc, site)
-    times, _ = sample_times(sc.duration_s, sc.star_step_s)
-    az, alt = altaz(sc.star_start_utc, times, ra, dec, site, sc.star_refraction)
-    tracks = {'azimuth': StarTrack(az, sc.star_step_s), 'altitude': StarTrack(alt, sc.star_step_s)}
-    fine = np.linspace(0.0, sc.duration_s, 4 * int(math.ceil(sc.duration_s / sc.star_step_s)) + 1)
+    sky = _sky(*target_of(sc, site), site, sc.star_start_utc, sc.duration_s,
+               sc.star_step_s, sc.star_refraction)
+    check_limits(sc, sky)
+    return sky
+
+
+@functools.lru_cache(maxsize=8)
+def _sky(name, ra, dec, site, start_utc, duration_s, step_s, refraction):
+    from .astrometry import altaz
+    times, _ = sample_times(duration_s, step_s)
+    az, alt = altaz(start_utc, times, ra, dec, site, refraction)
+    tracks = {'azimuth': StarTrack(az, step_s), 'altitude': StarTrack(alt, step_s)}
+    fine = np.linspace(0.0, duration_s, 4 * int(math.ceil(duration_s / step_s)) + 1)
     rate, accel = {}, {}
     for axis, tr in tracks.items():
         d = np.array([tr.derivatives(t) for t in fine])
         rate[axis], accel[axis] = float(np.max(np.abs(d[:, 1]))), float(np.max(np.abs(d[:, 2])))
-    sky = Sky(name, ra, dec, tracks['azimuth'], tracks['altitude'], rate, accel,
-              (float(np.min(alt[4:-4])), float(np.max(alt[4:-4]))))
-    check_limits(sc, sky)
-    return sky
+    return Sky(name, ra, dec, tracks['azimuth'], tracks['altitude'], rate, accel,
+               (float(np.min(alt[4:-4])), float(np.max(alt[4:-4]))))
 
 
 def check_limits(sc, sky):
@@ -100,6 +108,22 @@ def on_track(sc, sky):
     if sc.axis == 'altitude':
         sc = sc.replace(altitude_start_deg=min(90.0, max(0.0, math.degrees(track.origin))))
     return sc, track
+
+
+def on_tracks(sc, sky):
+    """(scenario, [track per axis]) of a run of the scenario's axes on a star's track:
+    :func:`on_track` for one axis; with several, the altitude's start as its per-axis
+    value."""
+    if len(sc.axis_names) == 1:
+        sc, track = on_track(sc, sky)
+        return sc, [track]
+    tracks, start = [], {}
+    for axis in sc.axis_names:
+        sc_axis, track = on_track(sc.for_axis(axis), sky)
+        tracks.append(track)
+        if axis == 'altitude':
+            start['altitude.altitude_start_deg'] = sc_axis.altitude_start_deg
+    return sc.replace(**start), tracks
 
 
 def star_reference(sc):
