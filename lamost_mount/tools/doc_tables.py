@@ -10,7 +10,7 @@ when one is stale.
 import re
 import sys
 
-from ..core.config import PARAMS, defaults, to_param_file
+from ..core.config import AXIS_PARAMS, PARAMS, defaults, to_param_file
 from ..ros.messages import TOPIC_TYPES, TOPICS
 
 TOPIC_ROWS = (
@@ -58,8 +58,14 @@ def topics_table():
     return '\n'.join(rows)
 
 
+def axis_params_list():
+    """The parameters an axis may set for itself, as ``AXIS.NAME``."""
+    return ', '.join(f'`{name}`' for name in sorted(AXIS_PARAMS))
+
+
 def render(text):
-    for tag, table in (('params', params_table()), ('topics', topics_table())):
+    for tag, table in (('params', params_table()), ('topics', topics_table()),
+                       ('axis-params', axis_params_list())):
         text = re.sub(rf'(<!-- {tag}:begin -->\n)(?:.*?\n)?(<!-- {tag}:end -->)',
                       lambda m: m.group(1) + table + '\n' + m.group(2), text, flags=re.S)
     return text
