@@ -107,3 +107,13 @@ def pytest_collection_modifyitems(items):
         folder = os.path.basename(os.path.dirname(str(item.fspath)))
         if folder in ('unit', 'ros'):
             item.add_marker(getattr(pytest.mark, folder))
+
+
+def pytest_sessionstart(session):
+    """The loop's kernels compiled into their on-disk cache before any test starts a
+    node (a node that compiles them itself starts seconds late); the same
+    interpreter and package the node processes use."""
+    import subprocess
+    import sys
+    subprocess.run([sys.executable, '-m', 'lamost_mount.core.loop.warm'], check=True,
+                   timeout=900, stdout=subprocess.DEVNULL)

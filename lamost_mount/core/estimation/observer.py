@@ -42,6 +42,8 @@ import math
 
 import numpy as np
 
+from ..jit import fma, njit
+
 Estimate = namedtuple('Estimate', 'position velocity acceleration torque disturbance '
                                   'innovation')
 
@@ -102,6 +104,167 @@ def kalman_gain(F, C, Q, R, iters=20000, tol=1e-13):
     return K
 
 
+# ---------------------------------------------------------------------- kernels
+# The per-sample work, compiled (core/jit.py). The small products are written
+# in the order and with the fused multiply-adds numpy's BLAS uses for them on
+# this kind of CPU, so the kernels give the numpy form they replace bit for bit:
+# A @ B one fused chain per element over k = 0, 1, ... (B with more than one
+# column); a matrix times a vector
+# fma(a0, x0, a1 x1), then fma(a2, x2, .) (more columns: a fused chain); a 1-D
+# dot a fused chain. Arrays are updated in place.
+
+@njit(inline=True)
+def _dot(a, b):
+    s = a[0] * b[0]
+    for j in range(1, a.shape[0]):
+        s = fma(a[j], b[j], s)
+    return s
+
+
+@njit(inline=True)
+def _mv(A, x, out):
+    """out = A @ x (A n x m)."""
+    m = A.shape[1]
+    for i in range(A.shape[0]):
+        if m == 1:
+            s = A[i, 0] * x[0]
+        elif m <= 3:
+            s = fma(A[i, 0], x[0], A[i, 1] * x[1])
+            if m == 3:
+                s = fma(A[i, 2], x[2], s)
+        else:
+            s = A[i, 0] * x[0]
+            for j in range(1, m):
+                s = fma(A[i, j], x[j], s)
+        out[i] = s
+
+
+@njit(inline=True)
+def _mm(A, B, out):
+    """out = A @ B (B with one column: as a matrix times a vector)."""
+    if B.shape[1] == 1:
+        _mv(A, B[:, 0], out[:, 0])
+        return
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            s = A[i, 0] * B[0, j]
+            for q in range(1, A.shape[1]):
+                s = fma(A[i, q], B[q, j], s)
+            out[i, j] = s
+
+
+@njit(inline=True)
+def _regressor(reg, y_pos, y_vel, v_hat, v_scale, paper_k, phi):
+    """phi_k of regressor 0 'constant', 1 'scaled', 2 'paper' (Eq. 13)."""
+    if reg == 0:
+        phi[0] = 1.0
+    elif reg == 1:
+        phi[0] = 1.0
+        phi[1] = v_hat / v_scale
+    else:
+        phi[0] = paper_k
+        phi[1] = paper_k * y_pos
+        phi[2] = paper_k * y_vel
+        phi[3] = y_pos * y_vel
+        phi[4] = y_pos * y_pos
+        phi[5] = y_vel * y_vel
+
+
+@njit
+def scratch(m, p):
+    """The kernels' working arrays for m measurements, p parameters, made once:
+    (cx, e, M, WM, step, dtheta, ke, xd, ikc, fx, xp, Xi_new)."""
+    return (np.empty(m), np.empty(m), np.empty((m, p)), np.empty((m, p)), np.empty(p),
+            np.empty(p), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+            np.empty((3, p)))
+
+
+@njit
+def _correct(x, xf, theta, Xi, phi, y, C, W, K, IKC, nlms, mu, nu, leak, bound, ts,
+             a1, reg, v_scale, paper_k, out, ws):
+    """Measurement update with y (module doc); out = the Estimate's six numbers;
+    ws: :func:`scratch`."""
+    cx, e, M, WM, step, dtheta, ke, xd, ikc = ws[:9]
+    m, p = C.shape[0], theta.shape[0]
+    _mv(C, x, cx)
+    for r in range(m):
+        e[r] = y[r] - cx[r]
+    _mm(C, Xi, M)
+    if nlms:
+        _mm(W, M, WM)
+        total = 0.0
+        for r in range(m):
+            for j in range(p):
+                total += M[r, j] * WM[r, j]
+        denom = nu + total
+        for j in range(p):
+            step[j] = mu * _col_dot(WM, j, e) / denom
+    else:                                   # Eq. 20: dtheta/dt = Gamma (C xi)^T e
+        g = ts * mu
+        for j in range(p):
+            step[j] = g * _col_dot(M, j, e)
+    for j in range(p):
+        old = theta[j]
+        t = (old + step[j]) - leak * old
+        t = min(max(t, -bound), bound)
+        dtheta[j] = t - old
+        theta[j] = t
+    _mv(K, e, ke)
+    _mv(Xi, dtheta, xd)
+    _mv(IKC, xd, ikc)
+    for i in range(3):
+        xf[i] = (x[i] + ke[i]) + ikc[i]
+    _regressor(reg, y[0], y[1] if m > 1 else 0.0, xf[1], v_scale, paper_k, phi)
+    _estimate(xf, _dot(phi, theta), a1, e[0], out)
+
+
+@njit(inline=True)
+def _col_dot(A, j, e):
+    """(A.T @ e)[j]: a fused chain down column j."""
+    s = A[0, j] * e[0]
+    for r in range(1, A.shape[0]):
+        s = fma(A[r, j], e[r], s)
+    return s
+
+
+@njit(inline=True)
+def _estimate(xs, d_hat, a1, innovation, out):
+    out[0], out[1], out[2] = xs[0], xs[1], a1 * (xs[2] - d_hat)
+    out[3], out[4], out[5] = xs[2], d_hat, innovation
+
+
+@njit(inline=True)
+def _step(F, G, H, xs, u, d, out, fx):
+    """out = F xs + G u + H d: the model over one sample (fx: 3 floats of scratch)."""
+    _mv(F, xs, fx)
+    for i in range(3):
+        out[i] = (fx[i] + G[i] * u) + H[i] * d
+
+
+@njit
+def _predict(x, xf, theta, Xi, phi, u, F, G, H, FK, ws):
+    """Time update with the voltage u; FK is F (coasted) or F (I - K C)."""
+    fx, new = ws[9], ws[11]
+    _step(F, G, H, xf, u, _dot(phi, theta), x, fx)
+    p = Xi.shape[1]
+    _mm(FK, Xi, new)
+    for i in range(3):
+        for j in range(p):
+            Xi[i, j] = new[i, j] + H[i] * phi[j]
+
+
+@njit
+def _forecast(xf, theta, phi, voltages, F, G, H, a1, out, ws):
+    """The estimate len(voltages) samples after the filtered one (state unchanged)."""
+    d = _dot(phi, theta)
+    fx, xp, nxt = ws[9], ws[10], ws[6]
+    xp[:] = xf
+    for u in voltages:
+        _step(F, G, H, xp, u, d, nxt, fx)
+        xp[:] = nxt
+    _estimate(xp, d, a1, 0.0, out)
+
+
 class AdaptiveObserver:
     """Discrete Marino-Tomei adaptive observer of the mount (see module doc)."""
 
@@ -119,7 +282,8 @@ class AdaptiveObserver:
         self.ts = float(ts)
         self.a1 = 1.0 / (J_eq * N)
         A, B_u, B_d = model_matrices(J_eq, N, Kt, Ke, R, L)
-        self.F, self.G, self.H = discretise(A, B_u, B_d, self.ts)
+        self.F, self.G, self.H = (np.ascontiguousarray(m) for m in
+                                  discretise(A, B_u, B_d, self.ts))
         self.regressor = regressor
         self.adaptation = adaptation
         self.mu = float(adaptation_rate)
@@ -161,52 +325,46 @@ class AdaptiveObserver:
         Ks = kalman_gain(Fs, Cs, Qs, np.eye(self.C.shape[0]))
         return D @ Ks @ Ei
 
+    REGRESSORS = ('constant', 'scaled', 'paper')
+
     def reset(self):
+        """Forget the estimate: the next measurement starts it again."""
         self.x = None                           # predicted state xhat_k
         self.theta = np.zeros(self.p)           # parameter estimate
         self.Xi = np.zeros((3, self.p))         # filter of Eq. 17, 3 x p
         self._phi = np.zeros(self.p)
         self._xf = np.zeros(3)
         self._coasted = False
+        self._out = np.zeros(6)
+        self._ws = scratch(self.C.shape[0], self.p)
+
+    def _kernel_args(self):
+        """The constants of :func:`_correct` after the state and measurement."""
+        return (self.C, self.W, self.K, self.IKC, self.adaptation == 'nlms', self.mu,
+                self.nu, self.leak, self.bound, self.ts, self.a1,
+                self.REGRESSORS.index(self.regressor), self.v_scale, self.paper_k)
 
     def regressor_vector(self, y_pos, y_vel, v_hat):
         """phi_k of the configured disturbance model."""
-        if self.regressor == 'constant':
-            return np.array([1.0])
-        if self.regressor == 'scaled':
-            return np.array([1.0, v_hat / self.v_scale])
-        k = self.paper_k
-        return np.array([k, k * y_pos, k * y_vel, y_pos * y_vel, y_pos * y_pos,
-                         y_vel * y_vel])
+        phi = np.zeros(self.p)
+        _regressor(self.REGRESSORS.index(self.regressor), float(y_pos), float(y_vel),
+                   float(v_hat), self.v_scale, self.paper_k, phi)
+        return phi
+
+    def _estimate(self):
+        return Estimate(*self._out.tolist())
 
     def correct(self, y_pos, y_vel):
         """Measurement update at sample k; returns the filtered :class:`Estimate`."""
         if not (math.isfinite(y_pos) and math.isfinite(y_vel)):
             raise ValueError('observer: non-finite measurement')
-        y = np.array([y_pos, y_vel][:self.C.shape[0]])
+        y = np.array([y_pos, y_vel][:self.C.shape[0]], dtype=float)
         if self.x is None:                      # first sample: start at the encoder
             self.x = np.array([y_pos, y_vel if self.use_velocity else 0.0, 0.0])
-        e = y - self.C @ self.x
-        M = self.C @ self.Xi
-        theta_old = self.theta
-        if self.adaptation == 'nlms':
-            WM = self.W @ M
-            denom = self.nu + float(np.sum(M * WM))
-            step = self.mu * (WM.T @ e) / denom
-        else:                                   # Eq. 20: dtheta/dt = Gamma (C xi)^T e
-            step = self.ts * self.mu * (M.T @ e)
-        theta = theta_old + step - self.leak * theta_old
-        np.clip(theta, -self.bound, self.bound, out=theta)
-        dtheta = theta - theta_old
-        self.theta = theta
-        xf = self.x + self.K @ e + self.IKC @ (self.Xi @ dtheta)
-        self._xf = xf
+        _correct(self.x, self._xf, self.theta, self.Xi, self._phi, y, *self._kernel_args(),
+                 self._out, self._ws)
         self._coasted = False
-        self._phi = self.regressor_vector(y_pos, y_vel, xf[1])
-        d_hat = float(self._phi @ theta)
-        acc = float(self.a1 * (xf[2] - d_hat))
-        return Estimate(float(xf[0]), float(xf[1]), acc, float(xf[2]), d_hat,
-                        float(e[0]))
+        return self._estimate()
 
     def coast(self):
         """Sample k without a measurement (lost or late): no correction, no adaptation.
@@ -217,12 +375,13 @@ class AdaptiveObserver:
         measurement it returns an all-zero estimate (nothing is known yet)."""
         if self.x is None:
             return Estimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        xf = self._xf = self.x.copy()
+        self._xf[:] = self.x
         self._coasted = True
-        self._phi = self.regressor_vector(xf[0], xf[1], xf[1])
-        d_hat = float(self._phi @ self.theta)
-        return Estimate(float(xf[0]), float(xf[1]), float(self.a1 * (xf[2] - d_hat)),
-                        float(xf[2]), d_hat, 0.0)
+        xf = self._xf
+        _regressor(self.REGRESSORS.index(self.regressor), xf[0], xf[1], xf[1],
+                   self.v_scale, self.paper_k, self._phi)
+        _estimate(xf, _dot(self._phi, self.theta), self.a1, 0.0, self._out)
+        return self._estimate()
 
     def forecast(self, voltages):
         """Estimate ``len(voltages)`` samples after the filtered one (state unchanged).
@@ -232,30 +391,25 @@ class AdaptiveObserver:
         [t_k-d, t_k) (open loop, disturbance held at phi^T theta)."""
         if self.x is None:
             return Estimate(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        d_hat = float(self._phi @ self.theta)
-        xp = self._xf
-        for u in voltages:
-            xp = self.F @ xp + self.G * float(u) + self.H * d_hat
-        return Estimate(float(xp[0]), float(xp[1]), float(self.a1 * (xp[2] - d_hat)),
-                        float(xp[2]), d_hat, 0.0)
+        _forecast(self._xf, self.theta, self._phi, np.asarray(voltages, dtype=float),
+                  self.F, self.G, self.H, self.a1, self._out, self._ws)
+        return self._estimate()
 
     def lookahead(self, u):
         """One-step prediction of the estimate at k+1 (state unchanged).
 
         u [V] is the voltage applied over [t_k, t_k+1); used for delay
         compensation when the command being computed acts one sample late."""
-        d_hat = float(self._phi @ self.theta)
-        xp = self.F @ self._xf + self.G * float(u) + self.H * d_hat
-        return Estimate(float(xp[0]), float(xp[1]), float(self.a1 * (xp[2] - d_hat)),
-                        float(xp[2]), d_hat, 0.0)
+        _forecast(self._xf, self.theta, self._phi, np.array([float(u)]), self.F, self.G,
+                  self.H, self.a1, self._out, self._ws)
+        return self._estimate()
 
     def predict(self, u):
         """Time update with the voltage u [V] applied over [k, k+1)."""
         if self.x is None:
             return
-        phi = self._phi
-        self.x = self.F @ self._xf + self.G * float(u) + self.H * float(phi @ self.theta)
-        self.Xi = (self.F if self._coasted else self.FIKC) @ self.Xi + np.outer(self.H, phi)
+        _predict(self.x, self._xf, self.theta, self.Xi, self._phi, float(u), self.F, self.G,
+                 self.H, self.F if self._coasted else self.FIKC, self._ws)
 
     @classmethod
     def from_scenario(cls, sc):

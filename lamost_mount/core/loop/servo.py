@@ -24,13 +24,12 @@ import numpy as np
 from ..config import ConfigError
 from ..control.reference import make_reference
 from ..metrics import compute_metrics
+from . import fast
 from .control import ControlPath
 from .drive import DrivePath
 from .estimation import EstimationPath
 
-TRACE_FIELDS = ('t', 'theta', 'omega', 'accel', 'disturbance', 'friction', 'wind',
-                'torque', 'pos_meas', 'vel_meas', 'pos_hat', 'vel_hat', 'acc_hat', 'd_hat',
-                'ref', 'ref_vel', 'voltage')
+TRACE_FIELDS = fast.TRACE_FIELDS
 
 
 class ServoLoop:
@@ -114,27 +113,30 @@ class ServoLoop:
 
 
 def simulate(sc, reference=None, duration=None, progress=None, controller=None,
-             reference_obj=None):
+             reference_obj=None, engine='auto'):
     """Run a scenario; return (metrics dict, traces dict of numpy arrays).
 
     ``controller`` / ``reference_obj`` replace the scenario's controller or
-    reference with a given object (same interface)."""
+    reference with a given object (same interface). ``engine``: 'paths' runs
+    :class:`ServoLoop` sample by sample, 'fast' the compiled loop of fast.py
+    (same results; ConfigError where it does not apply), 'auto' the fast loop
+    where it applies ('engine' in the metrics says which ran)."""
+    if engine not in ('auto', 'fast', 'paths'):
+        raise ValueError(f"engine must be 'auto', 'fast' or 'paths', got {engine!r}")
     duration = sc.duration_s if duration is None else float(duration)
     n = int(round(duration * sc.rate_hz))
-    loop = ServoLoop(sc, reference, controller, reference_obj)
-    tr = {f: np.empty(n) for f in TRACE_FIELDS}
+    why = fast.unsupported(sc, controller, reference_obj)
+    if engine == 'fast' and why:
+        raise ConfigError(f'the fast loop does not run {why}')
     wall0 = time.perf_counter()
-    report_every = max(1, n // 20)
-    for k in range(n):
-        truth, y, est, ref, u = loop.step()
-        row = (truth.t, truth.theta, truth.omega, truth.accel, truth.disturbance,
-               truth.friction, truth.wind, truth.torque, y[0], y[1], est.position,
-               est.velocity, est.acceleration, est.disturbance, ref[0], ref[1], u)
-        for f, v in zip(TRACE_FIELDS, row):
-            tr[f][k] = v
-        if progress is not None and (k + 1) % report_every == 0:
-            progress(k + 1, n)
+    out = None
+    if engine != 'paths' and why is None:
+        out = _run_fast(sc, n, reference, progress)
+    used = 'fast' if out is not None else 'paths'
+    if out is None:
+        out = _run_paths(sc, n, reference, progress, controller, reference_obj)
     wall = time.perf_counter() - wall0
+    tr, clamped, theta_max, energy = out
     m = compute_metrics(tr['t'], tr['theta'] - tr['ref'], tr['disturbance'], tr['d_hat'],
                         tr['accel'], tr['acc_hat'], tr['voltage'], sc.settle_s)
     m.update({
@@ -146,11 +148,48 @@ def simulate(sc, reference=None, duration=None, progress=None, controller=None,
         'seed': sc.seed,
         'wall_time_s': wall,
         'realtime_factor': duration / wall if wall > 0 else float('inf'),
-        'voltage_clamped': loop.plant.clamped,
-        'theta_hat_max_abs': float(np.max(np.abs(loop.observer.theta))),
-        'copper_energy_J': loop.plant.E_R,
+        'voltage_clamped': clamped,
+        'theta_hat_max_abs': theta_max,
+        'copper_energy_J': energy,
+        'engine': used,
     })
     return m, tr
+
+
+def _chunks(n, progress):
+    """Sample ranges of a run: 20 with a progress callback, else one."""
+    step = max(1, n // 20) if progress is not None else max(1, n)
+    return [(k, min(n, k + step)) for k in range(0, n, step)]
+
+
+def _run_fast(sc, n, reference, progress):
+    """The run in the compiled loop: (traces, clamped, max |theta_hat|, E_R), or None
+    if it left the nominal path (the sampled loop then runs it)."""
+    loop = fast.FastLoop(sc, n, reference)
+    for _, k1 in _chunks(n, progress):
+        if not loop.advance(k1):
+            return None
+        if progress is not None:
+            progress(k1, n)
+    return loop.results()
+
+
+def _run_paths(sc, n, reference, progress, controller, reference_obj):
+    """The run sample by sample through the path objects."""
+    loop = ServoLoop(sc, reference, controller, reference_obj)
+    tr = {f: np.empty(n) for f in TRACE_FIELDS}
+    for k0, k1 in _chunks(n, progress):
+        for k in range(k0, k1):
+            truth, y, est, ref, u = loop.step()
+            row = (truth.t, truth.theta, truth.omega, truth.accel, truth.disturbance,
+                   truth.friction, truth.wind, truth.torque, y[0], y[1], est.position,
+                   est.velocity, est.acceleration, est.disturbance, ref[0], ref[1], u)
+            for f, v in zip(TRACE_FIELDS, row):
+                tr[f][k] = v
+        if progress is not None:
+            progress(k1, n)
+    return (tr, loop.plant.clamped, float(np.max(np.abs(loop.observer.theta))),
+            loop.plant.E_R)
 
 
 def run_loop(sc, controller, reference=None, duration=None, state_source='observer',

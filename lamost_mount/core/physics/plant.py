@@ -31,11 +31,15 @@ the armature L i' = u - R i - Ke N omega multiplied by Kt.
 Integration: fixed-step RK4 with ``substeps`` sub-steps per call of
 :meth:`MountPlant.step`; u and the wind torque are held over the call (zero-
 order hold: the wind is redrawn on its own grid, evaluated at the start of
-each step). Plain Python floats: ``python bench/bench_core.py`` times one step.
+each step). The right-hand side and the RK4 step are compiled kernels
+(core/jit.py); ``python bench/bench_core.py`` times one step.
 """
 from collections import namedtuple
 import math
 
+import numpy as np
+
+from ..jit import njit
 from ..streams import axis_rng
 from ..units import arcsec_to_rad
 from .friction import LuGreFriction
@@ -43,6 +47,64 @@ from .wind import WindTorque
 
 PlantTruth = namedtuple('PlantTruth', 't theta omega accel torque current disturbance '
                                       'friction wind z copper_energy')
+
+
+# ---------------------------------------------------------------------- kernels
+# The right-hand side and the RK4 step, compiled (core/jit.py); P holds the
+# constants (P_* below). Written as the plain-float arithmetic they replace.
+P_N, P_J_EQ, P_KT, P_KE, P_R, P_L, P_FRICTION, P_FC, P_FS, P_VS, P_SIGMA0, P_SIGMA1, \
+    P_SIGMA2, P_COG_AMP, P_COG_K, P_UNBALANCE, P_ALT0 = range(17)
+
+
+@njit
+def _deriv(P, theta, omega, T, z, u, t_wind, extra):
+    """Right-hand side; returns (theta', omega', T', z', E_R', d, F).
+
+    ``extra``: load-side torque of the structural mode on the wheel."""
+    N = P[P_N]
+    if P[P_FRICTION] != 0.0:                     # LuGre (friction.py), written out
+        v = omega
+        r = v / P[P_VS]
+        zd = v - abs(v) * P[P_SIGMA0] * z / (P[P_FC] + (P[P_FS] - P[P_FC]) * math.exp(-r * r))
+        F = P[P_SIGMA0] * z + P[P_SIGMA1] * zd + P[P_SIGMA2] * v
+    else:
+        zd = 0.0
+        F = 0.0
+    d = (F + t_wind + extra) / N
+    if P[P_COG_AMP] != 0.0:
+        d += P[P_COG_AMP] * math.sin(P[P_COG_K] * theta)
+    if P[P_UNBALANCE] != 0.0:
+        d += P[P_UNBALANCE] * math.cos(P[P_ALT0] + theta) / N
+    Kt, L = P[P_KT], P[P_L]
+    i = T / Kt
+    return (omega,
+            (T - d) / (P[P_J_EQ] * N),
+            (-P[P_R] * T - N * P[P_KE] * Kt * omega + Kt * u) / L,
+            zd,
+            P[P_R] * i * i,
+            d, F)
+
+
+@njit
+def _rk4(P, x1, x2, x3, x4, x5, u, tw, h, substeps):
+    """``substeps`` RK4 steps of h [s] of the rigid plant; the new (theta, omega, T,
+    z, E_R)."""
+    h2 = 0.5 * h
+    for _ in range(substeps):
+        k1 = _deriv(P, x1, x2, x3, x4, u, tw, 0.0)
+        k2 = _deriv(P, x1 + h2 * k1[0], x2 + h2 * k1[1], x3 + h2 * k1[2], x4 + h2 * k1[3],
+                    u, tw, 0.0)
+        k3 = _deriv(P, x1 + h2 * k2[0], x2 + h2 * k2[1], x3 + h2 * k2[2], x4 + h2 * k2[3],
+                    u, tw, 0.0)
+        k4 = _deriv(P, x1 + h * k3[0], x2 + h * k3[1], x3 + h * k3[2], x4 + h * k3[3],
+                    u, tw, 0.0)
+        h6 = h / 6.0
+        x1 += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+        x2 += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+        x3 += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+        x4 += h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
+        x5 += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+    return x1, x2, x3, x4, x5
 
 
 class MountPlant:
@@ -87,6 +149,20 @@ class MountPlant:
         self.theta_s, self.omega_s = float(theta0), 0.0     # structure (mode on)
         self.u = 0.0
         self.clamped = 0          # number of commands clamped to the limit
+        self.P = self.constants()
+
+    def constants(self):
+        """The array P of the kernels' constants."""
+        fr = self.friction
+        P = np.zeros(17)
+        P[[P_N, P_J_EQ, P_KT, P_KE, P_R, P_L]] = (self.N, self.J_eq, self.Kt, self.Ke, self.R,
+                                                 self.L)
+        if fr is not None:
+            P[[P_FRICTION, P_FC, P_FS, P_VS, P_SIGMA0, P_SIGMA1, P_SIGMA2]] = (
+                1.0, fr.Fc, fr.Fs, fr.vs, fr.sigma0, fr.sigma1, fr.sigma2)
+        P[[P_COG_AMP, P_COG_K, P_UNBALANCE, P_ALT0]] = (self.cog_amp, self.cog_k,
+                                                       self.unbalance, self.alt0)
+        return P
 
     @classmethod
     def from_scenario(cls, sc):
@@ -112,27 +188,8 @@ class MountPlant:
 
     # ------------------------------------------------------------------
     def _deriv(self, theta, omega, T, z, u, t_wind, extra=0.0):
-        """Right-hand side; returns (theta', omega', T', z', E_R', d, F).
-
-        ``extra``: load-side torque of the structural mode on the wheel."""
-        if self.friction is not None:
-            F, zd = self.friction.torque(omega, z)
-        else:
-            zd = 0.0
-            F = 0.0
-        d = (F + t_wind + extra) / self.N
-        if self.cog_amp:
-            d += self.cog_amp * math.sin(self.cog_k * theta)
-        if self.unbalance:
-            d += self.unbalance * math.cos(self.alt0 + theta) / self.N
-        L = self.L
-        i = T / self.Kt
-        return (omega,
-                (T - d) / (self.J_eq * self.N),
-                (-self.R * T - self.N * self.Ke * self.Kt * omega + self.Kt * u) / L,
-                zd,
-                self.R * i * i,
-                d, F)
+        """Right-hand side; returns (theta', omega', T', z', E_R', d, F)."""
+        return _deriv(self.P, theta, omega, T, z, u, t_wind, extra)
 
     def _deriv_flex(self, x, u, t_wind):
         """Right-hand side with the structural mode; x has 7 states."""
@@ -189,21 +246,8 @@ class MountPlant:
             self._step_flexible(u, tw, h)
             self.t += dt
             return u
-        h2 = 0.5 * h
-        x1, x2, x3, x4, x5 = self.theta, self.omega, self.T, self.z, self.E_R
-        f = self._deriv
-        for _ in range(self.substeps):
-            k1 = f(x1, x2, x3, x4, u, tw)
-            k2 = f(x1 + h2 * k1[0], x2 + h2 * k1[1], x3 + h2 * k1[2], x4 + h2 * k1[3], u, tw)
-            k3 = f(x1 + h2 * k2[0], x2 + h2 * k2[1], x3 + h2 * k2[2], x4 + h2 * k2[3], u, tw)
-            k4 = f(x1 + h * k3[0], x2 + h * k3[1], x3 + h * k3[2], x4 + h * k3[3], u, tw)
-            h6 = h / 6.0
-            x1 += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-            x2 += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-            x3 += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-            x4 += h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
-            x5 += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
-        self.theta, self.omega, self.T, self.z, self.E_R = x1, x2, x3, x4, x5
+        (self.theta, self.omega, self.T, self.z, self.E_R) = _rk4(
+            self.P, self.theta, self.omega, self.T, self.z, self.E_R, u, tw, h, self.substeps)
         self.t += dt
         return u
 

@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""The fast offline loop against an older revision's simulator, side by side.
+
+    python bench/bench_fast.py [--against REV] [--runs 3] [--duration 20]
+
+Checks REV (default: the last commit before the fast loop) out into a temporary
+git worktree and runs the default scenario (and the quasi-continuous law) in
+both trees alternately, each run in a fresh process that first runs the
+scenario once untimed (so neither side's figure holds a first-use cost: the
+old code's imports, the new code's kernels loaded from their cache). Prints
+the wall times, their medians, the speed-up, real time factors and the largest
+relative metric difference.
+"""
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+
+BEFORE_FAST_LOOP = 'd278825'
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+RUN = r'''
+import json, sys, time
+from lamost_mount.core.config import Scenario
+from lamost_mount.core.loop.servo import simulate
+sc = Scenario(duration_s=float(sys.argv[1]), **json.loads(sys.argv[2]))
+simulate(sc.replace(duration_s=min(sc.duration_s, sc.settle_s + 1.0)))   # untimed first use
+t0 = time.perf_counter()
+m, _ = simulate(sc)
+wall = time.perf_counter() - t0
+m = {k: v for k, v in m.items() if isinstance(v, (int, float)) and k not in
+     ('wall_time_s', 'realtime_factor')}
+print(json.dumps({'wall': wall, 'metrics': m, 'engine': m.get('engine')}))
+'''
+
+
+def run(tree, duration, over):
+    env = dict(os.environ, PYTHONPATH=tree)
+    out = subprocess.run([sys.executable, '-c', RUN, str(duration), json.dumps(over)],
+                         env=env, cwd=tree, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def cpu_model():
+    try:
+        with open('/proc/cpuinfo') as fh:
+            for line in fh:
+                if line.startswith('model name'):
+                    return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def max_rel_diff(a, b):
+    worst = 0.0
+    for k, v in a.items():
+        w = b.get(k)
+        if w is None or v == w:
+            continue
+        worst = max(worst, abs(v - w) / max(abs(v), abs(w)))
+    return worst
+
+
+def compare(old_tree, duration, runs, over):
+    walls = {'old': [], 'new': []}
+    metrics = {}
+    for _ in range(runs):
+        for name, tree in (('old', old_tree), ('new', HERE)):
+            r = run(tree, duration, over)
+            walls[name].append(r['wall'])
+            metrics[name] = r['metrics']
+    old, new = statistics.median(walls['old']), statistics.median(walls['new'])
+    print(f'{json.dumps(over) or "default"}: {duration:g} s simulated')
+    for name in ('old', 'new'):
+        w = ' '.join(f'{x:.3f}' for x in walls[name])
+        med = statistics.median(walls[name])
+        print(f'  {name}: wall {w} s, median {med:.3f} s = {duration / med:.0f}x real time')
+    print(f'  speed-up {old / new:.1f}x; largest relative metric difference '
+          f'{max_rel_diff(metrics["old"], metrics["new"]):.1e}')
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--against', default=BEFORE_FAST_LOOP, help='revision to compare with')
+    ap.add_argument('--runs', type=int, default=3)
+    ap.add_argument('--duration', type=float, default=20.0)
+    args = ap.parse_args()
+    print(f'# {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}; '
+          f'new = this tree, old = {args.against}')
+    with tempfile.TemporaryDirectory() as tmp:
+        old_tree = os.path.join(tmp, 'old')
+        subprocess.run(['git', '-C', HERE, 'worktree', 'add', '--detach', old_tree,
+                        args.against], check=True, capture_output=True)
+        try:
+            for over in ({}, {'hosm_law': 'quasi_continuous'}):
+                compare(old_tree, args.duration, args.runs, over)
+        finally:
+            subprocess.run(['git', '-C', HERE, 'worktree', 'remove', '--force', old_tree],
+                           check=False, capture_output=True)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,30 @@
+"""Compile every kernel once: ``python -m lamost_mount.core.loop.warm``.
+
+The kernels (core/jit.py) are cached on disk; a process that finds them there
+loads them in a fraction of a second, one that does not compiles them first
+(tens of seconds on a slow machine). The launcher runs this before it starts
+the nodes, so no node pays the compile while the graph waits for it.
+"""
+import time
+
+from ..config import Scenario
+from .fast import FastLoop
+from .servo import ServoLoop
+
+
+def warm():
+    """Compile (or load) the kernels of the fast loop and of the path objects, with
+    and without delay compensation, for both laws; returns the seconds it took."""
+    t0 = time.perf_counter()
+    for over in ({}, {'delay_compensation': True, 'command_delay_steps': 2,
+                      'delay_compensation_steps': 2, 'hosm_law': 'quasi_continuous'}):
+        sc = Scenario(duration_s=0.02, settle_s=0.0, **over)
+        FastLoop(sc, 20).advance(20)
+        loop = ServoLoop(sc)
+        for _ in range(3):
+            loop.step()
+    return time.perf_counter() - t0
+
+
+if __name__ == '__main__':
+    print(f'kernels ready in {warm():.1f} s')
