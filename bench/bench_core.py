@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
-"""Speed of the core library: one plant step, one observer+controller sample,
-and the offline simulator's simulated-seconds per wall-second.
+"""Speed of the core library: one plant step, one observer+controller sample
+(called from Python, as the nodes call them), and the offline simulator's
+simulated seconds per wall second in both engines (the compiled fast loop and
+the sampled loop of the path objects).
 
     python bench/bench_core.py [--rate 1000] [--substeps 10]
 
-Prints median and p99 per call in microseconds (time.perf_counter_ns).
+Prints median and p99 per call in microseconds (time.perf_counter_ns). The
+comparison with an older revision's simulator is bench/bench_fast.py.
 """
 import argparse
 import platform
@@ -18,6 +21,18 @@ from lamost_mount.core.physics.plant import MountPlant
 from lamost_mount.core.control.reference import make_reference
 from lamost_mount.core.config import Scenario
 from lamost_mount.core.loop.servo import simulate
+from lamost_mount.core.loop.warm import warm
+
+
+def cpu_model():
+    try:
+        with open('/proc/cpuinfo') as fh:
+            for line in fh:
+                if line.startswith('model name'):
+                    return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def timed(fn, n):
@@ -36,8 +51,8 @@ def main():
     ap.add_argument('--steps', type=int, default=20000)
     args = ap.parse_args()
     sc = Scenario(rate_hz=args.rate, substeps=args.substeps)
-    print(f'# {platform.node()} {platform.processor() or platform.machine()}, '
-          f'Python {platform.python_version()}, {time.strftime("%Y-%m-%d")}')
+    print(f'# {cpu_model()}, Python {platform.python_version()}, {time.strftime("%Y-%m-%d")}')
+    warm()
 
     plant = MountPlant.from_scenario(sc)
     us = timed(lambda i: plant.step(3.0 * np.sin(i * 1e-3), sc.ts), args.steps)
@@ -58,11 +73,12 @@ def main():
     print(f'observer correct+predict + HOSM: median {np.median(us):.1f} us, '
           f'p99 {np.percentile(us, 99):.1f} us')
 
-    for reference in ('sine', 'slope'):
-        m, _ = simulate(Scenario(rate_hz=args.rate, substeps=args.substeps),
-                        reference=reference)
-        print(f'offline sim {reference}: {m["duration_s"]:.0f} s simulated in '
-              f'{m["wall_time_s"]:.2f} s wall = {m["realtime_factor"]:.1f}x real time')
+    for engine in ('fast', 'paths'):
+        for reference in ('sine', 'slope'):
+            m, _ = simulate(Scenario(rate_hz=args.rate, substeps=args.substeps),
+                            reference=reference, engine=engine)
+            print(f'offline sim ({engine}) {reference}: {m["duration_s"]:.0f} s simulated in '
+                  f'{m["wall_time_s"]:.3f} s wall = {m["realtime_factor"]:.1f}x real time')
 
 
 if __name__ == '__main__':

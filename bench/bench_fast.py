@@ -8,8 +8,9 @@ git worktree and runs the default scenario (and the quasi-continuous law) in
 both trees alternately, each run in a fresh process that first runs the
 scenario once untimed (so neither side's figure holds a first-use cost: the
 old code's imports, the new code's kernels loaded from their cache). Prints
-the wall times, their medians, the speed-up, real time factors and the largest
-relative metric difference.
+the wall times, their medians, the speed-up, real time factors, the largest
+relative metric difference, and the median time of one plant step and of one
+observer + HOSM sample called from Python (as the nodes call them).
 """
 import argparse
 import json
@@ -25,8 +26,13 @@ HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 RUN = r'''
 import json, sys, time
+import numpy as np
 from lamost_mount.core.config import Scenario
 from lamost_mount.core.loop.servo import simulate
+from lamost_mount.core.physics.plant import MountPlant
+from lamost_mount.core.estimation.observer import AdaptiveObserver
+from lamost_mount.core.control.hosm import HOSMController
+from lamost_mount.core.control.reference import make_reference
 sc = Scenario(duration_s=float(sys.argv[1]), **json.loads(sys.argv[2]))
 simulate(sc.replace(duration_s=min(sc.duration_s, sc.settle_s + 1.0)))   # untimed first use
 t0 = time.perf_counter()
@@ -34,7 +40,26 @@ m, _ = simulate(sc)
 wall = time.perf_counter() - t0
 m = {k: v for k, v in m.items() if isinstance(v, (int, float)) and k not in
      ('wall_time_s', 'realtime_factor')}
-print(json.dumps({'wall': wall, 'metrics': m, 'engine': m.get('engine')}))
+
+def per_call(fn, n=5000):
+    us = np.empty(n)
+    for i in range(n):
+        t = time.perf_counter_ns()
+        fn(i)
+        us[i] = (time.perf_counter_ns() - t) / 1000.0
+    return float(np.median(us))
+
+plant = MountPlant.from_scenario(sc)
+obs, ctrl = AdaptiveObserver.from_scenario(sc), HOSMController.from_scenario(sc)
+ref = make_reference(sc)
+
+def sample(i):
+    est = obs.correct(1e-6 * np.sin(i * 1e-3), 1e-6)
+    obs.predict(ctrl.compute(ref.derivatives(i * sc.ts), est.position, est.velocity,
+                             est.acceleration))
+steps = {'plant': per_call(lambda i: plant.step(3.0 * np.sin(i * 1e-3), sc.ts)),
+         'observer_hosm': per_call(sample)}
+print(json.dumps({'wall': wall, 'metrics': m, 'steps': steps}))
 '''
 
 
@@ -68,12 +93,13 @@ def max_rel_diff(a, b):
 
 def compare(old_tree, duration, runs, over):
     walls = {'old': [], 'new': []}
-    metrics = {}
+    metrics, steps = {}, {'old': [], 'new': []}
     for _ in range(runs):
         for name, tree in (('old', old_tree), ('new', HERE)):
             r = run(tree, duration, over)
             walls[name].append(r['wall'])
             metrics[name] = r['metrics']
+            steps[name].append(r['steps'])
     old, new = statistics.median(walls['old']), statistics.median(walls['new'])
     print(f'{json.dumps(over) or "default"}: {duration:g} s simulated')
     for name in ('old', 'new'):
@@ -82,6 +108,11 @@ def compare(old_tree, duration, runs, over):
         print(f'  {name}: wall {w} s, median {med:.3f} s = {duration / med:.0f}x real time')
     print(f'  speed-up {old / new:.1f}x; largest relative metric difference '
           f'{max_rel_diff(metrics["old"], metrics["new"]):.1e}')
+    for part, what in (('plant', 'plant step (RK4)'), ('observer_hosm',
+                                                        'observer correct+predict + HOSM')):
+        o = statistics.median(s[part] for s in steps['old'])
+        n = statistics.median(s[part] for s in steps['new'])
+        print(f'  {what}, one call from Python: old {o:.1f} us, new {n:.1f} us ({o / n:.1f}x)')
 
 
 def main():
