@@ -245,7 +245,7 @@ def main(argv=None):
                         'seeds': list(range(1, 1 + (args.seeds or (2 if args.quick else 3))))},
                'accuracy': [], 'robustness': []}
     if args.only:
-        results = kept_parts(args.out, results)
+        results = kept_parts(args.out, results, parts)
     if 'accuracy' in parts and not offline(results, args):
         return 130
     steps = (('accuracy', None),
@@ -270,15 +270,18 @@ def main(argv=None):
     return 0
 
 
-def kept_parts(out, fresh):
+def kept_parts(out, fresh, parts):
     """The results.json in ``out`` (the parts not run now keep their figures), with
-    this run's meta; ``fresh`` if there is none."""
+    this run's meta and the accuracy part's lists emptied if it runs now; ``fresh``
+    if there is none."""
     path = os.path.join(out, 'results.json')
     if not os.path.isfile(path):
         return fresh
     with open(path, encoding='utf-8') as fh:
         old = json.load(fh)
     old['meta'] = fresh['meta']
+    if 'accuracy' in parts:
+        old['accuracy'], old['robustness'] = [], []
     return old
 
 

@@ -3,7 +3,8 @@
     lamost-mount-sim --reference both --duration 20 --json out.json [--plot DIR]
     lamost-mount-sim --reference star --target Capella --axes azimuth,altitude
 
-Runs the servo loop of core/loop/servo.py and prints the metrics per reference.
+Runs the servo loop of core/loop/servo.py (its compiled fast loop where it applies,
+``--engine``) and prints the metrics per reference.
 """
 import sys
 
@@ -19,11 +20,15 @@ def format_summary(m):
             f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, "
             f"acceleration nrmse {m['acceleration_estimate_nrmse']:.3f}, "
             f"voltage RMS {m['voltage_rms']:.2f} V; "
-            f"{m['duration_s']:g} s simulated in {m['wall_time_s']:.2f} s wall")
+            f"{m['duration_s']:g} s simulated in {m['wall_time_s']:.2f} s wall "
+            f"({m.get('engine', 'paths')} loop)")
 
 
 def main(argv=None):
     ap = scenario_parser('lamost-mount-sim', __doc__.split('\n')[0])
+    ap.add_argument('--engine', choices=('auto', 'fast', 'paths'), default='auto',
+                    help="'fast': the compiled loop, 'paths': the path objects sample by "
+                         "sample (same results), 'auto': fast where it applies")
     args = ap.parse_args(argv)
     try:
         sc = scenario_from_args(args)
@@ -42,7 +47,7 @@ def main(argv=None):
         for axis, sc_axis in scenarios.items():
             try:
                 run_sc, tracks = star_run(sc_axis.replace(reference=ref), ref)
-                m, tr = simulate(run_sc, progress=progress,
+                m, tr = simulate(run_sc, progress=progress, engine=args.engine,
                                  reference_obj=tracks[0] if tracks else None)
             except ConfigError as exc:
                 print(f'lamost-mount-sim: {exc}', file=sys.stderr)

@@ -54,6 +54,18 @@ def test_a_star_track_runs_fast_from_its_table():
     assert_same(fast, paths)
 
 
+def test_a_reference_object_runs_fast_from_its_table():
+    class Wobble:
+        def derivatives(self, t):
+            return (1e-5 * t * t, 2e-5 * t, 2e-5, 0.0)
+    sc = Scenario(**SHORT)
+    fast = simulate(sc, engine='fast', reference_obj=Wobble())
+    paths = simulate(sc, engine='paths', reference_obj=Wobble())
+    assert_same(fast, paths)
+    t = 1499 * sc.ts
+    assert fast[1]['ref'][-1] == 1e-5 * t * t
+
+
 @pytest.mark.parametrize('over, reason', [
     ({'controller': 'pip'}, "controller 'pip'"),
     ({'controller': 'hosm_levant'}, "controller 'hosm_levant'"),

@@ -11,7 +11,9 @@ are the sampled loop's bit for bit (test/unit/test_fast_loop.py).
 
 What it does not cover (:func:`unsupported` names the reason) runs in the
 sampled loop: another law or state source, a structural mode, injected link
-faults, an observer outage, a controller or reference object of the caller's.
+faults, an observer outage, a controller object of the caller's. A reference other than a sine or a
+ramp (a star track, a caller's object) is tabulated first: its derivatives at
+every sample, from the same calls the control path makes.
 A run that leaves the nominal path - an encoder sample or a sliding variable
 the paths would refuse - is run again by the sampled loop, which then refuses
 it in its own way.
@@ -40,11 +42,10 @@ S_T, S_U, S_CLAMPED = 5, 6, 7
 REF_SINE, REF_RAMP, REF_TABLE = 0, 1, 2
 
 
-def unsupported(sc, controller=None, reference_obj=None):
+def unsupported(sc, controller=None):
     """Why the fast loop cannot run this scenario, or None if it can."""
     checks = (
         (controller is not None, 'a controller object'),
-        (reference_obj is not None, 'a reference object'),
         (sc.controller != 'hosm', f'controller {sc.controller!r}'),
         (sc.position_source != 'observer', f'position_source {sc.position_source!r}'),
         (sc.structural_mode_hz > 0, 'a structural mode'),
@@ -216,7 +217,7 @@ def _streams(sc, n):
 class FastLoop:
     """One scenario's run, in chunks of samples (:meth:`advance`)."""
 
-    def __init__(self, sc, n, reference=None):
+    def __init__(self, sc, n, reference=None, reference_obj=None):
         self.sc, self.n = sc, n
         self.plant = MountPlant.from_scenario(sc)
         p = self.plant
@@ -228,7 +229,8 @@ class FastLoop:
         self.applied = np.zeros(n + self.D + self.lead + 1)
         ctrl = HOSMController.from_scenario(sc)
         self.law, self.gains = ctrl._law, ctrl.gains
-        self.ref = make_reference(sc, reference)
+        self.ref = (reference_obj if reference_obj is not None
+                    else make_reference(sc, reference))
         self.ref_kind, self.R = _reference_table(self.ref, n + self.lead, sc.ts)
         self.traces = np.empty((N_TRACES, n))
         self.k = 0

@@ -125,13 +125,13 @@ def simulate(sc, reference=None, duration=None, progress=None, controller=None,
         raise ValueError(f"engine must be 'auto', 'fast' or 'paths', got {engine!r}")
     duration = sc.duration_s if duration is None else float(duration)
     n = int(round(duration * sc.rate_hz))
-    why = fast.unsupported(sc, controller, reference_obj)
+    why = fast.unsupported(sc, controller)
     if engine == 'fast' and why:
         raise ConfigError(f'the fast loop does not run {why}')
     wall0 = time.perf_counter()
     out = None
     if engine != 'paths' and why is None:
-        out = _run_fast(sc, n, reference, progress)
+        out = _run_fast(sc, n, reference, reference_obj, progress)
     used = 'fast' if out is not None else 'paths'
     if out is None:
         out = _run_paths(sc, n, reference, progress, controller, reference_obj)
@@ -162,10 +162,10 @@ def _chunks(n, progress):
     return [(k, min(n, k + step)) for k in range(0, n, step)]
 
 
-def _run_fast(sc, n, reference, progress):
+def _run_fast(sc, n, reference, reference_obj, progress):
     """The run in the compiled loop: (traces, clamped, max |theta_hat|, E_R), or None
     if it left the nominal path (the sampled loop then runs it)."""
-    loop = fast.FastLoop(sc, n, reference)
+    loop = fast.FastLoop(sc, n, reference, reference_obj)
     for _, k1 in _chunks(n, progress):
         if not loop.advance(k1):
             return None
