@@ -4,13 +4,14 @@
     python bench/bench_fast.py [--against REV] [--runs 3] [--duration 20]
 
 Checks REV (default: the last commit before the fast loop) out into a temporary
-git worktree and runs the default scenario (and the quasi-continuous law) in
-both trees alternately, each run in a fresh process that first runs the
-scenario once untimed (so neither side's figure holds a first-use cost: the
-old code's imports, the new code's kernels loaded from their cache). Prints
-the wall times, their medians, the speed-up, real time factors, the largest
-relative metric difference, and the median time of one plant step and of one
-observer + HOSM sample called from Python (as the nodes call them).
+git worktree and runs the default scenario, the quasi-continuous law and the
+PI-P baseline (which runs in the sampled loop) in both trees alternately, each
+run in a fresh process that first runs the scenario once untimed (so neither
+side's figure holds a first-use cost: the old code's imports, the new code's
+kernels loaded from their cache). Prints the wall times, their medians, the
+speed-up, real time factors, the largest relative metric difference, and the
+median time of one plant step and of one observer + HOSM sample called from
+Python (as the nodes call them).
 """
 import argparse
 import json
@@ -128,7 +129,7 @@ def main():
         subprocess.run(['git', '-C', HERE, 'worktree', 'add', '--detach', old_tree,
                         args.against], check=True, capture_output=True)
         try:
-            for over in ({}, {'hosm_law': 'quasi_continuous'}):
+            for over in ({}, {'hosm_law': 'quasi_continuous'}, {'controller': 'pip'}):
                 compare(old_tree, args.duration, args.runs, over)
         finally:
             subprocess.run(['git', '-C', HERE, 'worktree', 'remove', '--force', old_tree],

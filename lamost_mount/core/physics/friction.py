@@ -11,6 +11,17 @@ torque on the load [N*m]. In steady sliding (dz/dt = 0) z = g(v)*sign(v), so
 """
 import math
 
+from ..jit import njit
+
+
+@njit
+def lugre(v, z, Fc, Fs, vs, sigma0, sigma1, sigma2):
+    """Friction torque F [N*m] and dz/dt at velocity v and state z (compiled: the
+    plant's right-hand side calls it 40 times per step)."""
+    r = v / vs
+    zd = v - abs(v) * sigma0 * z / (Fc + (Fs - Fc) * math.exp(-r * r))
+    return sigma0 * z + sigma1 * zd + sigma2 * v, zd
+
 
 class LuGreFriction:
     """LuGre model with explicit state derivative (integrated by the plant)."""
@@ -31,11 +42,9 @@ class LuGreFriction:
         return self.torque(v, z)[1]
 
     def torque(self, v, z):
-        """Friction torque F [N*m] and dz/dt at velocity v and state z (the plant's
-        right-hand side calls this 40 times per step: written out in one call)."""
-        r = v / self.vs
-        zd = v - abs(v) * self.sigma0 * z / (self.Fc + (self.Fs - self.Fc) * math.exp(-r * r))
-        return self.sigma0 * z + self.sigma1 * zd + self.sigma2 * v, zd
+        """Friction torque F [N*m] and dz/dt at velocity v and state z."""
+        return lugre(float(v), float(z), self.Fc, self.Fs, self.vs, self.sigma0, self.sigma1,
+                     self.sigma2)
 
     def steady_state(self, v):
         """F_ss(v): friction in steady sliding at constant velocity v."""

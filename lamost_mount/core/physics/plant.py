@@ -42,7 +42,7 @@ import numpy as np
 from ..jit import njit
 from ..streams import axis_rng
 from ..units import arcsec_to_rad
-from .friction import LuGreFriction
+from .friction import LuGreFriction, lugre
 from .wind import WindTorque
 
 PlantTruth = namedtuple('PlantTruth', 't theta omega accel torque current disturbance '
@@ -62,11 +62,9 @@ def _deriv(P, theta, omega, T, z, u, t_wind, extra):
 
     ``extra``: load-side torque of the structural mode on the wheel."""
     N = P[P_N]
-    if P[P_FRICTION] != 0.0:                     # LuGre (friction.py), written out
-        v = omega
-        r = v / P[P_VS]
-        zd = v - abs(v) * P[P_SIGMA0] * z / (P[P_FC] + (P[P_FS] - P[P_FC]) * math.exp(-r * r))
-        F = P[P_SIGMA0] * z + P[P_SIGMA1] * zd + P[P_SIGMA2] * v
+    if P[P_FRICTION] != 0.0:
+        F, zd = lugre(omega, z, P[P_FC], P[P_FS], P[P_VS], P[P_SIGMA0], P[P_SIGMA1],
+                      P[P_SIGMA2])
     else:
         zd = 0.0
         F = 0.0
