@@ -1,7 +1,7 @@
 """The fast offline loop: servo.py's sampled loop as one compiled function.
 
 For the scenarios most runs are - the HOSM controller on the adaptive observer,
-a rigid plant, no injected faults - :func:`run` does what
+a rigid plant, no injected faults - :class:`FastLoop` does what
 :class:`~lamost_mount.core.loop.servo.ServoLoop` does sample by sample, in one
 compiled call (core/jit.py) over the same kernels the path objects and the
 nodes call: the plant's ``_rk4`` and ``_deriv``, the observer's ``_correct``,
@@ -190,7 +190,7 @@ def _reference_table(ref, n, ts):
 
 def _observer(sc):
     """The observer's constants (OC, OM) and its state arrays, as AdaptiveObserver
-    sets them up (started at the first encoder sample in :func:`run`)."""
+    sets them up (the kernel starts the estimate at the first encoder sample)."""
     obs = AdaptiveObserver.from_scenario(sc)
     OC = np.array([obs.adaptation == 'nlms', obs.mu, obs.nu, obs.leak, obs.bound, obs.ts,
                   obs.a1, obs.REGRESSORS.index(obs.regressor), obs.v_scale, obs.paper_k],
