@@ -41,6 +41,7 @@ import numpy as np
 
 from ..core.config import Scenario
 from ..core.loop.servo import simulate
+from ..core.loop.warm import warm
 from .bench_tables import REFERENCE_ROW, markdown
 from .bench_sky import sky_rows
 from .bench_timing import external_rows, timing
@@ -202,6 +203,7 @@ def offline(results, args):
 def graph_check(duration, settle):
     """Part 2: the default scenario through the graph against the offline number."""
     sc = Scenario(duration_s=duration, settle_s=settle)
+    warm()                               # the offline speed without the kernels' loading
     off, _ = simulate(sc)
     rows = [{'run': 'offline', 'rms': off['position_error_rms_arcsec'],
              'max': off['position_error_max_arcsec'], 'speed': off['realtime_factor'],
