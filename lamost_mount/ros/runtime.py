@@ -22,6 +22,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
 from ..core.config import ConfigError
+from ..core.loop.warm import warm_paths
 from . import scheduling
 
 #: the launcher puts its process id here; a node whose parent is no longer that
@@ -228,6 +229,7 @@ def run_nodes(factories, args=None, name='node'):
 
     stop = StopRequest()
     scheduling.apply(name)                 # before rclpy's threads: they inherit it
+    warm_paths()                           # kernels loaded before the node joins the graph
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
     code = 0

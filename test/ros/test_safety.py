@@ -98,7 +98,9 @@ def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
                        20.0, 'controller')
         seen, _ = collect_applied(probe)
         probe.wait_for(lambda: len(seen) > 250, 20.0, 'one second of the loop')
-        assert any(u != 0.0 for _, u in seen[-50:])          # it is driving
+        # it is driving (the loop runs on the wall clock from the plant's start; the
+        # observer's first estimates may come later than this first second)
+        probe.wait_for(lambda: any(u != 0.0 for _, u in seen[-50:]), 20.0, 'commands')
         origin = int(diag_values(probe, 'plant')['schedule_origin_ns'])
         graph.procs['controller'].send_signal(signal.SIGKILL)
         graph.procs['controller'].wait(timeout=10)

@@ -12,17 +12,31 @@ from .fast import FastLoop
 from .servo import ServoLoop
 
 
-def warm():
-    """Compile (or load) the kernels of the fast loop and of the path objects, with
-    and without delay compensation, for both laws; returns the seconds it took."""
+#: the kernels' variants: without and with delay compensation, both laws
+VARIANTS = ({}, {'delay_compensation': True, 'command_delay_steps': 2,
+                 'delay_compensation_steps': 2, 'hosm_law': 'quasi_continuous'})
+
+
+def warm_paths():
+    """Load (or compile) the kernels the path objects call - a node's - by running a
+    few samples of the sampled loop; returns the seconds it took. A node process
+    does this before it joins the graph, so that its first message does not wait
+    for it."""
     t0 = time.perf_counter()
-    for over in ({}, {'delay_compensation': True, 'command_delay_steps': 2,
-                      'delay_compensation_steps': 2, 'hosm_law': 'quasi_continuous'}):
-        sc = Scenario(duration_s=0.02, settle_s=0.0, **over)
-        FastLoop(sc, 20).advance(20)
-        loop = ServoLoop(sc)
+    for over in VARIANTS:
+        loop = ServoLoop(Scenario(duration_s=0.02, settle_s=0.0, **over))
         for _ in range(3):
             loop.step()
+    return time.perf_counter() - t0
+
+
+def warm():
+    """Compile (or load) the kernels of the fast loop and of the path objects;
+    returns the seconds it took."""
+    t0 = time.perf_counter()
+    for over in VARIANTS:
+        FastLoop(Scenario(duration_s=0.02, settle_s=0.0, **over), 20).advance(20)
+    warm_paths()
     return time.perf_counter() - t0
 
 
