@@ -10,7 +10,6 @@ Prints median and p99 per call in microseconds (time.perf_counter_ns). The
 comparison with an older revision's simulator is bench/bench_fast.py.
 """
 import argparse
-import platform
 import time
 
 import numpy as np
@@ -22,17 +21,7 @@ from lamost_mount.core.control.reference import make_reference
 from lamost_mount.core.config import Scenario
 from lamost_mount.core.loop.servo import simulate
 from lamost_mount.core.loop.warm import warm
-
-
-def cpu_model():
-    try:
-        with open('/proc/cpuinfo') as fh:
-            for line in fh:
-                if line.startswith('model name'):
-                    return line.split(':', 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+from lamost_mount.tools.cli import machine
 
 
 def timed(fn, n):
@@ -51,7 +40,7 @@ def main():
     ap.add_argument('--steps', type=int, default=20000)
     args = ap.parse_args()
     sc = Scenario(rate_hz=args.rate, substeps=args.substeps)
-    print(f'# {cpu_model()}, Python {platform.python_version()}, {time.strftime("%Y-%m-%d")}')
+    print(f'# {machine()}, {time.strftime("%Y-%m-%d")}')
     warm()
 
     plant = MountPlant.from_scenario(sc)

@@ -16,11 +16,12 @@ Python (as the nodes call them).
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
+
+from lamost_mount.tools.cli import machine
 
 BEFORE_FAST_LOOP = 'd278825'
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -71,17 +72,6 @@ def run(tree, duration, over):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def cpu_model():
-    try:
-        with open('/proc/cpuinfo') as fh:
-            for line in fh:
-                if line.startswith('model name'):
-                    return line.split(':', 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def max_rel_diff(a, b):
     worst = 0.0
     for k, v in a.items():
@@ -122,8 +112,7 @@ def main():
     ap.add_argument('--runs', type=int, default=3)
     ap.add_argument('--duration', type=float, default=20.0)
     args = ap.parse_args()
-    print(f'# {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}; '
-          f'new = this tree, old = {args.against}')
+    print(f'# {machine()}; new = this tree, old = {args.against}')
     with tempfile.TemporaryDirectory() as tmp:
         old_tree = os.path.join(tmp, 'old')
         subprocess.run(['git', '-C', HERE, 'worktree', 'add', '--detach', old_tree,

@@ -113,7 +113,5 @@ def pytest_sessionstart(session):
     """The loop's kernels compiled into their on-disk cache before any test starts a
     node (a node that compiles them itself starts seconds late); the same
     interpreter and package the node processes use."""
-    import subprocess
-    import sys
-    subprocess.run([sys.executable, '-m', 'lamost_mount.core.loop.warm'], check=True,
-                   timeout=900, stdout=subprocess.DEVNULL)
+    from lamost_mount.core.loop.warm import warm_in_subprocess
+    warm_in_subprocess()

@@ -25,6 +25,7 @@ import rclpy
 from rclpy.signals import SignalHandlerOptions
 
 from ..core.config import to_param_file
+from ..core.loop.warm import warm_in_subprocess
 from ..ros.recorder_node import RecorderNode
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
 from .graph_report import report
@@ -182,23 +183,6 @@ class Graph:
         return {n: p.returncode for n, p in self.procs.items()}
 
 
-_warmed = False
-
-
-def warm_kernels(env):
-    """Compile the loop's kernels into their on-disk cache once per launcher process,
-    in a process started as the nodes are (same interpreter, environment and
-    package), so that no node compiles them while the graph waits for it."""
-    global _warmed
-    if _warmed:
-        return
-    out = subprocess.run([sys.executable, '-m', 'lamost_mount.core.loop.warm'], env=env,
-                         capture_output=True, text=True, timeout=600, check=False)
-    if out.returncode != 0:
-        raise RuntimeError(f'compiling the loop kernels failed:\n{out.stdout}{out.stderr}')
-    _warmed = True
-
-
 def pick_domain_id(given):
     if given is not None:
         return int(given)
@@ -311,7 +295,7 @@ class GraphRun:
         """Processes up, the graph discovered (raises on a timeout or a death)."""
         env = self._environment()
         params = self._params_file()
-        warm_kernels(env)
+        warm_in_subprocess(env)          # no node compiles while the graph waits
         self.recording = Recording(self.sc.rate_hz, self.record is not None,
                                    self.sc.axis_names)
         self.wall0 = time.monotonic()

@@ -338,18 +338,11 @@ class AdaptiveObserver:
         self._out = np.zeros(6)
         self._ws = scratch(self.C.shape[0], self.p)
 
-    def _kernel_args(self):
+    def kernel_args(self):
         """The constants of :func:`_correct` after the state and measurement."""
         return (self.C, self.W, self.K, self.IKC, self.adaptation == 'nlms', self.mu,
                 self.nu, self.leak, self.bound, self.ts, self.a1,
                 self.REGRESSORS.index(self.regressor), self.v_scale, self.paper_k)
-
-    def regressor_vector(self, y_pos, y_vel, v_hat):
-        """phi_k of the configured disturbance model."""
-        phi = np.zeros(self.p)
-        _regressor(self.REGRESSORS.index(self.regressor), float(y_pos), float(y_vel),
-                   float(v_hat), self.v_scale, self.paper_k, phi)
-        return phi
 
     def _estimate(self):
         return Estimate(*self._out.tolist())
@@ -361,7 +354,7 @@ class AdaptiveObserver:
         y = np.array([y_pos, y_vel][:self.C.shape[0]], dtype=float)
         if self.x is None:                      # first sample: start at the encoder
             self.x = np.array([y_pos, y_vel if self.use_velocity else 0.0, 0.0])
-        _correct(self.x, self._xf, self.theta, self.Xi, self._phi, y, *self._kernel_args(),
+        _correct(self.x, self._xf, self.theta, self.Xi, self._phi, y, *self.kernel_args(),
                  self._out, self._ws)
         self._coasted = False
         return self._estimate()

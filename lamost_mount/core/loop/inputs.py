@@ -4,6 +4,9 @@ Shared by the estimation and the control path (both read the encoder).
 """
 import math
 
+import numpy as np
+
+from ..jit import njit
 from ..units import arcsec_to_rad
 
 
@@ -20,18 +23,24 @@ class EncoderCheck:
     or a jump from the last accepted sample faster than the speed limit."""
 
     def __init__(self, sc):
-        self.pos_limit = arcsec_to_rad(sc.encoder_position_limit_arcsec)
-        self.speed_limit = arcsec_to_rad(sc.encoder_speed_limit_arcsec_s)
-        self.ts = sc.ts
-        self.last = None                 # (index, position) of the last accepted sample
+        #: position limit [rad], speed limit [rad/s], sample period [s]
+        self.limits = np.array([arcsec_to_rad(sc.encoder_position_limit_arcsec),
+                                arcsec_to_rad(sc.encoder_speed_limit_arcsec_s), sc.ts])
+        self.last = np.array([-1.0, 0.0])    # (index, position) last accepted; -1: none
 
     def accept(self, idx, pos, vel):
         """True (and remembered) if sample idx is plausible."""
-        if abs(pos) > self.pos_limit or abs(vel) > self.speed_limit:
+        return plausible(self.limits, int(idx), float(pos), float(vel), self.last)
+
+
+@njit
+def plausible(limits, k, pos, vel, last):
+    """EncoderCheck.accept: sample k within the limits (position, speed, and the jump
+    from the last accepted sample); remembered in last if so."""
+    if abs(pos) > limits[0] or abs(vel) > limits[1]:
+        return False
+    if last[0] >= 0 and k > last[0]:
+        if abs(pos - last[1]) > limits[1] * (k - int(last[0])) * limits[2]:
             return False
-        if self.last is not None and idx > self.last[0]:
-            j, p = self.last
-            if abs(pos - p) > self.speed_limit * (idx - j) * self.ts:
-                return False
-        self.last = (idx, pos)
-        return True
+    last[0], last[1] = k, pos
+    return True

@@ -5,6 +5,8 @@ loads them in a fraction of a second, one that does not compiles them first
 (tens of seconds on a slow machine). The launcher runs this before it starts
 the nodes, so no node pays the compile while the graph waits for it.
 """
+import subprocess
+import sys
 import time
 
 from ..config import Scenario
@@ -38,6 +40,23 @@ def warm():
         FastLoop(Scenario(duration_s=0.02, settle_s=0.0, **over), 20).advance(20)
     warm_paths()
     return time.perf_counter() - t0
+
+
+_warmed = False
+
+
+def warm_in_subprocess(env=None):
+    """Compile the kernels into their cache once per calling process, in a process
+    started as the nodes are (this interpreter, ``env``, ``-m``: the same package, so
+    the same cache); raises RuntimeError with its output if that fails."""
+    global _warmed
+    if _warmed:
+        return
+    out = subprocess.run([sys.executable, '-m', 'lamost_mount.core.loop.warm'], env=env,
+                         capture_output=True, text=True, timeout=900, check=False)
+    if out.returncode != 0:
+        raise RuntimeError(f'compiling the loop kernels failed:\n{out.stdout}{out.stderr}')
+    _warmed = True
 
 
 if __name__ == '__main__':

@@ -5,6 +5,7 @@ n_v ~ N(0, sigma_v^2), Q an optional quantiser of step ``resolution`` [rad].
 """
 import numpy as np
 
+from ..jit import njit
 from ..streams import axis_rng
 from ..units import arcsec_to_rad
 
@@ -29,7 +30,15 @@ class Encoder:
     def measure(self, theta, omega):
         """Return (position [rad], velocity [rad/s]) for true theta, omega."""
         n_p, n_v = self._rng.standard_normal(2)
-        pos = theta + self.sigma_p * float(n_p)
-        if self.resolution > 0:
-            pos = self.resolution * float(np.round(pos / self.resolution))
-        return pos, omega + self.sigma_v * float(n_v)
+        return reading(self.sigma_p, self.sigma_v, self.resolution, float(theta),
+                       float(omega), float(n_p), float(n_v))
+
+
+@njit
+def reading(sigma_p, sigma_v, resolution, theta, omega, n_p, n_v):
+    """(position, velocity) read for the truth and the standard normal draws n_p, n_v
+    (quantised to ``resolution``, rounding half to even, if > 0)."""
+    pos = theta + sigma_p * n_p
+    if resolution > 0:
+        pos = resolution * np.rint(pos / resolution)
+    return pos, omega + sigma_v * n_v

@@ -105,6 +105,19 @@ def _rk4(P, x1, x2, x3, x4, x5, u, tw, h, substeps):
     return x1, x2, x3, x4, x5
 
 
+@njit
+def limited(u, before, limit, rate, dt):
+    """(voltage, clamped): command u [V] clamped to +-limit, then slew-limited to
+    rate [V/s] (0: off) over dt [s] from ``before``; u finite."""
+    clamped = u > limit or u < -limit
+    if clamped:
+        u = limit if u > 0 else -limit
+    if rate > 0:
+        du = rate * dt
+        u = min(before + du, max(before - du, u))
+    return u, clamped
+
+
 class MountPlant:
     """One axis of the mount; integrate with :meth:`step`."""
 
@@ -196,21 +209,6 @@ class MountPlant:
         k = self._deriv(theta, omega, T, z, u, 0.0, extra=tau_s)
         return k[:5] + (om_s, (tau_s - t_wind) / self.J_s), k[5], k[6]
 
-    def clamp(self, u):
-        """The voltage the drive can apply: u limited to +-voltage_limit.
-
-        Non-finite commands are refused (ValueError): they must never reach
-        the motor; callers filter them first.
-        """
-        u = float(u)
-        if not math.isfinite(u):
-            raise ValueError(f'plant: refusing non-finite drive voltage {u!r}')
-        lim = self.voltage_limit
-        if u > lim or u < -lim:
-            self.clamped += 1
-            return lim if u > 0 else -lim
-        return u
-
     def limit(self, u, dt):
         """The voltage the drive applies over the next dt [s] for command u [V]:
         clamped, then slew-limited from the voltage applied last (what step
@@ -219,11 +217,14 @@ class MountPlant:
 
     def limit_from(self, u, before, dt):
         """The voltage applied over dt [s] for command u [V] after ``before`` [V]:
-        clamped, then slew-limited from it (no state change)."""
-        u = self.clamp(u)
-        if self.rate_limit > 0:
-            du = self.rate_limit * dt
-            u = min(before + du, max(before - du, u))
+        clamped to +-voltage_limit, then slew-limited from it (no state change but the
+        clamp count). Non-finite commands are refused (ValueError): they must never
+        reach the motor; callers filter them first."""
+        u = float(u)
+        if not math.isfinite(u):
+            raise ValueError(f'plant: refusing non-finite drive voltage {u!r}')
+        u, clamped = limited(u, float(before), self.voltage_limit, self.rate_limit, dt)
+        self.clamped += clamped
         return u
 
     def step(self, u, dt):
