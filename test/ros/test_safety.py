@@ -106,9 +106,14 @@ def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
         graph.procs['controller'].wait(timeout=10)
         # the last sample the controller can have answered: one published before it died
         k_dead = (time.monotonic_ns() - origin) // clock.stamp_ns(1) + 1
-        probe.spin_for(1.0)
-        after = [u for k, u in seen if k > k_dead + sc.command_timeout_periods]
-        assert len(after) > 100 and all(u == 0.0 for u in after)
+        # wait in sample time: a loaded machine may hold the plant's catch-up or the
+        # probe's own reading back by more than a wall-clock second
+        k_safe = k_dead + sc.command_timeout_periods
+
+        def after():
+            return [u for k, u in seen if k > k_safe]
+        probe.wait_for(lambda: len(after()) > 100, 30.0, '100 samples after the timeout')
+        assert all(u == 0.0 for u in after())
         assert diag_values(probe, 'plant')['safe_state'] == 'True'
         # restart the controller: commands return, the drive leaves its safe state
         extra = subprocess.Popen(node_command('controller', str(tmp_path / 'params.yaml')),
