@@ -72,7 +72,7 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
     law answers every sample from its entry to its last exactly once (lockstep), the
     restarted observer starts its estimate at one sample and the nominal law takes
     over on its observer_recovery_periods-th estimate (later only if the observer
-    restarted its estimate, counted as its resyncs), the degraded law stops right
+    restarted its estimate or skipped samples, counted as its resyncs and gaps), the degraded law stops right
     before it (the new observer sets the pace), and the tracking recovers as in the
     offline simulator (0.6 s)."""
     sc = Scenario(duration_s=7.0, settle_s=1.0, delay_compensation=compensation,
@@ -95,7 +95,9 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
     # sample with compensation)
     joined = ev['first_sample'] - int(compensation)
     run = m['recovered_at_sample'] - joined
-    if m['observer_resyncs'] == 0:
+    # (an estimate's age counts estimates, so encoder samples the new observer's reader
+    # lost while it was matching - its gaps - lengthen the run in samples)
+    if m['observer_resyncs'] == 0 and m['observer_gaps'] == 0:
         assert run == sc.observer_recovery_periods - 1, (m, ev)
     else:
         assert run >= sc.observer_recovery_periods - 1, (m, ev)
