@@ -72,9 +72,9 @@ def test_killed_observer_degraded_law_then_nominal_accuracy(domain, compensation
     law answers every sample from its entry to its last exactly once (lockstep), the
     restarted observer starts its estimate at one sample and the nominal law takes
     over on its observer_recovery_periods-th estimate (later only if the observer
-    restarted its estimate or skipped samples, counted as its resyncs and gaps), the degraded law stops right
-    before it (the new observer sets the pace), and the tracking recovers as in the
-    offline simulator (0.6 s)."""
+    restarted its estimate or skipped samples, counted as its resyncs and gaps), the
+    degraded law stops right before it (the new observer sets the pace), and the
+    tracking recovers as in the offline simulator (0.6 s)."""
     sc = Scenario(duration_s=7.0, settle_s=1.0, delay_compensation=compensation,
                   command_delay_steps=int(compensation))
     m = run_graph(sc, domain_id=domain, progress=False, faults=[('observer', 2.5)])
