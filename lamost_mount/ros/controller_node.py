@@ -8,6 +8,7 @@ on /diagnostics (docs/robustness.md). ``hosm_true_accel`` also reads /mount/trut
 
 Run: ``ros2 run lamost_mount controller --ros-args --params-file config/default.yaml``
 """
+from collections import deque
 import time
 
 from builtin_interfaces.msg import Time
@@ -65,10 +66,11 @@ class ControllerNode(Node):
                                                 self._on_encoder, qos, raw=True)
         # the encoder triggers a command only for the Levant state source and waits
         # with the measured position; otherwise it serves the watch and the degraded
-        # law, and is taken before each estimate and at least every WATCH_S: it never
-        # wakes the process on its own
+        # law, and is taken with each estimate and at least every watch period: it
+        # never wakes the process on its own
         passive = self.path.source != 'levant' and not self.path.measured
         self.passive_subscriptions = {self.encoder} if passive else set()
+        self._encoders = deque()             # passive: taken, not yet given to the path
         self.watch_ns = int(min(WATCH_S, sc.observer_timeout_periods * sc.ts / 2) * 1e9)
         self.last_take_ns = time.monotonic_ns()
         if self.path.source == 'truth':
@@ -94,10 +96,20 @@ class ControllerNode(Node):
         self.get_logger().info(f'applied at runtime: {changes}')
 
     # ------------------------------------------------------------------ inputs
-    def _take_encoder(self):
+    def _take_encoder(self, upto=None):
+        """Take the encoder samples that came and give the path those up to sample
+        ``upto`` (None: all). The later ones wait for their estimate or for the watch's
+        deadline: a process catching up on its queue takes samples whose estimates
+        are right behind them, and must not call the observer stale for that."""
         self.last_take_ns = time.monotonic_ns()
-        if self.passive_subscriptions:
-            take_all(self.encoder, 1000)
+        if not self.passive_subscriptions:
+            return
+        take_all(self.encoder, 1000)
+        q = self._encoders
+        while q and (upto is None or q[0][0] <= upto):
+            idx, samples = q.popleft()
+            now = time.monotonic()
+            self._publish([p.encoder(idx, *pv, now=now) for p, pv in zip(self.paths, samples)])
 
     def deadline_ns(self):
         """No estimate for watch_ns: take the encoder (the watch may call the observer
@@ -108,24 +120,40 @@ class ControllerNode(Node):
         self._take_encoder()
 
     def _on_state(self, data, info):
-        self._take_encoder()
+        """An estimate. While the observer is trusted its command goes out first and the
+        encoder (for the watch and the degraded law) is taken right behind it; while
+        degraded the encoder first (the degraded law may be waiting for this sample's)."""
+        first = self.path.watch.degraded
+        if first:
+            self._take_encoder()
+        idx = self._estimate(data, info)
+        if not first:
+            self._take_encoder(None if idx is None else idx - self.path.lead)
+
+    def _estimate(self, data, info):
+        """The estimate's command; returns the sample it is stamped (None: refused)."""
         self.hop.add(info)
         sample = self.wire.point(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
-            return
+            return None
         ns, points, age_ns = sample
         idx, age, now = self.sclock.index_ns(ns), self.sclock.index_ns(age_ns), time.monotonic()
         self.trace('state_taken', idx)
         self._publish([p.estimate(idx, *pt[:3], age=age, now=now)
                        for p, pt in zip(self.paths, points)])
+        return idx
 
     def _on_encoder(self, data):
         sample = self.wire.joint(data)
         if sample is None:
             self.path.stats['rejected_invalid'] += 1
             return
-        idx, now = self.sclock.index_ns(sample[0]), time.monotonic()
+        idx = self.sclock.index_ns(sample[0])
+        if self.passive_subscriptions:
+            self._encoders.append((idx, sample[1]))     # given to the path by _take_encoder
+            return
+        now = time.monotonic()
         self._publish([p.encoder(idx, *pv, now=now) for p, pv in zip(self.paths, sample[1])])
 
     def _on_truth(self, data):

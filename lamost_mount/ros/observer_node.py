@@ -98,11 +98,12 @@ class ObserverNode(Node):
 
     @staticmethod
     def _voltage_from_commands(sc):
-        """Realtime with a prediction over more than one sample: the voltages still
-        to come are those of the commands sent but not yet applied. (Otherwise the
-        plant's applied voltages are all the observer needs: the plant publishes them
-        before the encoder sample whose step needs them.)"""
-        return sc.mode == 'realtime' and sc.lead > 1
+        """Realtime with delay compensation: the prediction over [t_k, t_k+D) needs
+        voltages the plant has not applied yet (it publishes the voltage of tick k
+        right after encoder sample k): those of the commands sent. (Without it the
+        plant's applied voltages are all the observer needs: the voltage of tick k
+        comes a period before sample k+1, whose step needs it.)"""
+        return sc.mode == 'realtime' and sc.lead >= 1
 
     # ------------------------------------------------------------------ inputs
     def _on_command(self, data):
@@ -129,8 +130,7 @@ class ObserverNode(Node):
             return
         idx = self.sclock.index_ns(sample[0])
         self.trace('encoder_taken', idx)
-        for sub in self.passive_subscriptions:
-            take_all(sub)                    # the commands sent so far
+        self._take_passive()                 # the voltages (commands) sent so far
         if not self.joined and self._joining(idx):
             return
         self._publish([p.encoder(idx, *pv) for p, pv in zip(self.paths, sample[1])])
@@ -184,7 +184,12 @@ class ObserverNode(Node):
                 effort=[e.disturbance for e in ests], age_ns=sc.stamp_ns(outs[0].age)))
             self.trace('state_out', idx)
             self.later.append(lambda ns=ns, ests=ests: self._publish_for_tools(ns, ests))
+        self.later.append(self._take_passive)        # the voltage of the tick, if out
         self.later.extend(p.settle for p in self.paths)
+
+    def _take_passive(self):
+        for sub in self.passive_subscriptions:
+            take_all(sub)
 
     def _publish_for_tools(self, ns, ests):
         """Behind the state: the acceleration and the disturbance for plotting tools."""

@@ -69,6 +69,7 @@ class PlantNode(Node):
         self._graph_mark = None
         self.k0 = 0                          # first sample of this process (resume)
         self.later = []                      # work behind the critical output (runtime)
+        self._sample = None                  # the encoder sample of step k, per axis
         self._next_checkpoint = 0
         self.pub_enc = self.create_publisher(JointState, TOPICS['encoder'], PUB_QOS)
         self.pub_app = self.create_publisher(Vector3Stamped, TOPICS['applied_voltage'],
@@ -287,27 +288,41 @@ class PlantNode(Node):
         return due + END_GRACE_NS if self.drive.finished else due
 
     def on_deadline(self):
+        """Realtime tick k: the encoder sample first (read behind the last tick: the
+        state at t_k is known since then), then the commands that came, the voltage
+        over [t_k, t_k+1) and the step to t_k+1. The observer needs that voltage only
+        at sample k+1 (its step to t_k+1); with delay compensation it takes it from
+        the commands until the plant's word comes."""
         if self.drive.finished:
             self._finish()
             return
         k = self.drive.k
-        take_all(self.commands, 1000)        # what came since the last tick
         late_us = (time.monotonic_ns() - self.origin_ns - k * self.ts_ns) / 1000.0
         self.tick_stats['late_ticks'] += late_us > self.ts_ns / 2000.0
         self.tick_stats['max_lateness_us'] = max(self.tick_stats['max_lateness_us'], late_us)
+        s = self._read_ahead()
+        self._send_encoder(k)
+        for d in self.drives:
+            d.published = k
+        take_all(self.commands, 1000)        # what came since the last tick
         ticks = [d.tick() for d in self.drives]
         if ticks[0][1]:
             self.get_logger().warn(f'no command for {self.sc.command_timeout_periods} '
                                    'samples: safe state (0 V)')
         volts = [u for u, _ in ticks]
-        self._publish_applied(k, volts)      # first: the observer's prediction needs it
-        self._sample = s = [d.measure() for d in self.drives]
-        self._send_encoder(k)
+        self._publish_applied(k, volts)
         for d, u in zip(self.drives, volts):
-            d.published = k
             d.advance(u)                     # due before the next tick
-        self._maybe_checkpoint()
+        self._maybe_checkpoint()             # the state at t_k+1, before its reading
         self.later.append(lambda: self._for_tools(k, [x.truth for x in s]))
+        self.later.append(self._read_ahead)
+
+    def _read_ahead(self):
+        """Realtime: the encoder sample of the current step (drawing its noise once),
+        read behind the previous tick or now."""
+        if self._sample is None or self._sample[0].k != self.drive.k:
+            self._sample = [d.measure() for d in self.drives]
+        return self._sample
 
     # ------------------------------------------------------------------ end
     def _finish(self):

@@ -13,6 +13,7 @@ that the loop polls at least every ``MAX_WAIT_S``; the first request arms a
 backstop so the process ends within ``GRACE_S`` even if the clean-up hangs.
 """
 import faulthandler
+import gc
 import os
 import signal
 import sys
@@ -236,6 +237,9 @@ def run_nodes(factories, args=None, name='node'):
     try:
         for factory in factories:
             nodes.append(factory())
+        # what start-up built lives as long as the process: out of the collector's
+        # sight, so that a full collection does not stall the loop (~0.1 s here)
+        gc.freeze()
         Runtime(nodes, rclpy.get_default_context()).spin(stop)
     except ConfigError as exc:
         print(f'[{name}] refused configuration: {exc}', file=sys.stderr, flush=True)

@@ -1,4 +1,9 @@
-"""Optional real-time scheduling of a node process: CPU affinity and SCHED_FIFO.
+"""Scheduling of a node process: a 1 ns timer slack always, CPU affinity and
+SCHED_FIFO on request.
+
+Timer slack (``prctl(PR_SET_TIMERSLACK)``, Linux): the kernel may defer a timed
+wake-up of a normal process by this much to merge it with others (50 us by
+default); the plant's tick is such a wake-up. 1 ns asks for the wake-up on time.
 
 The launcher asks for them in the environment (``--sched fifo:PRIO``,
 ``--cpus NODE=CPUS``): LAMOST_MOUNT_SCHED (e.g. 'fifo:10') and LAMOST_MOUNT_CPUS
@@ -7,13 +12,15 @@ starts its threads (which then inherit them); what the kernel refused is warned
 about and the node runs on. :data:`APPLIED` is what the node reports on
 /diagnostics.
 """
+import ctypes
 import os
 import sys
 
 SCHED_ENV = 'LAMOST_MOUNT_SCHED'
 CPUS_ENV = 'LAMOST_MOUNT_CPUS'
 #: what this process runs with, for /diagnostics
-APPLIED = {'sched': 'other', 'cpus': 'all'}
+APPLIED = {'sched': 'other', 'cpus': 'all', 'timer_slack_ns': 'default'}
+PR_SET_TIMERSLACK = 29
 
 
 def _warn(name, msg):
@@ -22,6 +29,7 @@ def _warn(name, msg):
 
 def apply(name, env=os.environ):
     """Set the scheduling the environment asks for; returns APPLIED."""
+    _timer_slack(name)
     cpus = env.get(CPUS_ENV, '')
     if cpus:
         try:
@@ -40,3 +48,13 @@ def apply(name, env=os.environ):
         except (OSError, ValueError) as exc:
             _warn(name, f'scheduling {sched!r} refused ({exc})')
     return APPLIED
+
+
+def _timer_slack(name, ns=1):
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_TIMERSLACK, ns, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), os.strerror(ctypes.get_errno()))
+        APPLIED['timer_slack_ns'] = str(ns)
+    except (OSError, AttributeError) as exc:
+        _warn(name, f'timer slack {ns} ns refused ({exc})')

@@ -323,7 +323,7 @@ def test_scheduling_is_applied_and_reported(domain):
     assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     granted = os.geteuid() == 0
     assert m['scheduling']['plant'] == {'sched': 'fifo:5' if granted else 'other',
-                                        'cpus': '0'}
+                                        'cpus': '0', 'timer_slack_ns': '1'}
     assert m['scheduling']['observer']['cpus'] == 'all'
     assert_no_node_left(domain)
 

@@ -147,6 +147,38 @@ def test_watch_degrades_after_the_timeout_and_recovers_after_fresh_estimates():
         wt.note_state(k, now=k * 0.001)
     assert not wt.note_encoder(20, now=0.004)          # 18 samples ahead, 2 ms since
     assert wt.note_encoder(21, now=0.010)              # 8 ms without an estimate
+    # ... and recovers by the same rule: estimates 8 samples behind the newest encoder
+    # sample but coming every period (its process catching up) count as fresh; one
+    # that is behind and comes after more than timeout_s restarts the count
+    t = 0.010
+    for k in range(3, 5):
+        t += 0.001
+        wt.note_encoder(k + 8 + 21, now=t)
+        assert not wt.note_state(k + 21, now=t)
+    t += 0.006
+    wt.note_encoder(34, now=t)
+    assert not wt.note_state(26, now=t) and wt.fresh == 0      # 6 ms after the one before
+    for k in range(27, 29):
+        t += 0.001
+        wt.note_encoder(k + 8, now=t)
+        assert not wt.note_state(k, now=t)
+    t += 0.001
+    wt.note_encoder(37, now=t)
+    assert wt.note_state(29, now=t) and not wt.degraded and wt.exits == 1
+    # with the observer's age: a stale estimate does not restart the run its age
+    # shows (the processes were held back, the observer did not restart); a restart
+    # of the estimate does
+    wg = ObserverWatch(5, 100, lockstep=False, ts=0.001)
+    for k in range(100):
+        wg.note_encoder(k, now=k * 0.001)
+        wg.note_state(k, now=k * 0.001, age=k)
+    assert wg.note_encoder(110, now=0.110)                   # 11 ms: degraded
+    assert not wg.note_state(101, now=0.111, age=101)        # stale: 9 behind, 11 ms
+    assert wg.note_state(111, now=0.112, age=111) and wg.exits == 1
+    assert wg.note_encoder(130, now=0.130) and wg.entries == 2
+    assert not wg.note_state(130, now=0.131, age=0)          # the observer restarted
+    assert not wg.note_state(228, now=0.229, age=98)
+    assert wg.note_state(229, now=0.230, age=99) and wg.exits == 2
 
 
 def outage_errors(law):

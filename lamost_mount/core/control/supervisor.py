@@ -16,11 +16,14 @@ Staleness (k: newest encoder sample, j: newest estimate):
   k; RESENDS re-sends of one sample without its estimate mean stale (one or two
   can be a reader that has not yet matched a restarted node's writer).
 
-Recovery: sampled and realtime, ``recovery_periods`` estimates in a row that are
-not stale by the same rule; lockstep, the estimate of a sample after the entry
-that is the ``recovery_periods``-th of the observer's current estimate run. The
-observer sends that age with each estimate; without it the watch counts
-estimates of consecutive samples itself (a gap restarts the count). While
+Recovery: the observer's current estimate has run ``recovery_periods`` samples
+(it has converged again). The observer sends that *age* with each estimate;
+without it the watch counts estimates itself. Lockstep: the estimate of a sample
+after the entry whose age makes it the ``recovery_periods``-th (counted: of
+consecutive samples, a gap restarts the count). Sampled and realtime: a fresh
+estimate - not stale by the entry's rule - of that age (counted: that many fresh
+estimates in a row); a stale one restarts the count, never the age (a machine
+that held the processes back for a few periods did not restart the observer). While
 degraded in lockstep, once estimates of samples after the entry come again,
 the degraded law waits for the estimate of each sample before it answers it
 (``paced``): the restarted observer sets the pace, so its recovery run is
@@ -101,6 +104,16 @@ class ObserverWatch:
             self.paced = False                  # the observer went quiet again
         return self.degraded
 
+    def _fresh(self, k, now, before):
+        """Sampled and realtime: estimate k is not stale by the entry's rule - at most
+        timeout samples behind the newest encoder sample or, in realtime, within
+        timeout_s of the estimate before it (a controller whose process is catching
+        up on its queue sees old estimates that are nonetheless coming)."""
+        if self.last_encoder is None or self.last_encoder - k <= self.timeout:
+            return True
+        return (now is not None and before is not None and self.timeout_s is not None
+                and now - before <= self.timeout_s)
+
     def wait_for_estimate(self, k):
         """Lockstep, degraded: True if the degraded law should wait for the estimate
         of sample k before it answers (the observer is back and sets the pace)."""
@@ -110,7 +123,7 @@ class ObserverWatch:
         """An estimate for sample k arrived (at ``now``; lockstep: ``age`` estimates
         before it since the observer's estimate started); returns True if it
         recovered now."""
-        self.last_state_time = now
+        before, self.last_state_time = self.last_state_time, now
         self.seen += 1
         if self.last_state is None or k > self.last_state:
             self.last_state = k
@@ -125,9 +138,10 @@ class ObserverWatch:
                           else self.fresh + 1 if run_on else 1)
             self.fresh_k = k
             self.paced = True
+        elif not self._fresh(k, now, before):
+            self.fresh = 0
         else:
-            fresh = self.last_encoder is None or self.last_encoder - k <= self.timeout
-            self.fresh = self.fresh + 1 if fresh else 0
+            self.fresh = age + 1 if age is not None else self.fresh + 1
         if self.fresh >= self.recovery:
             self.degraded = False
             self.exits += 1

@@ -154,6 +154,8 @@ class EstimationPath:
         voltage is known - work of the next sample that need not wait for it."""
         if self.link.active or self.last_idx is None or self.predicted != self.last_idx:
             return
+        if self.plant_max is None or self.last_idx > self.plant_max:
+            return          # the drive's word only (a command's may still be overruled)
         u = self.applied.get(self.last_idx)
         if u is not None:
             self.last_u = u
