@@ -205,7 +205,7 @@ controller:
     degraded_law: 'levant'
     # realtime: no estimate for this many encoder samples -> degraded law (lockstep: four re-sends of a sample by the plant) [samples]; an integer in [1, 100000]
     observer_timeout_periods: 5
-    # fresh estimates needed in a row before the nominal law takes over again [samples]; an integer in [1, 1000000]
+    # the nominal law takes over again on a fresh estimate of this age (the observer's current estimate has run this many samples; offline: this many fresh in a row) [samples]; an integer in [1, 1000000]
     observer_recovery_periods: 500
     # s = theta - k(t) with theta from the 'observer' (filtered) or 'measured' encoder; one of 'observer', 'measured'
     position_source: 'observer'

@@ -362,7 +362,8 @@ PARAMS = (
        'realtime: no estimate for this many encoder samples -> degraded law (lockstep: '
        "four re-sends of a sample by the plant)", 'samples', lo=1, hi=100000),
     _p('observer_recovery_periods', CONTROLLER, 500,
-       'fresh estimates needed in a row before the nominal law takes over again',
+       "the nominal law takes over again on a fresh estimate of this age (the observer's "
+       'current estimate has run this many samples; offline: this many fresh in a row)',
        'samples', lo=1, hi=1000000),
     _p('position_source', CONTROLLER, 'observer',
        "s = theta - k(t) with theta from the 'observer' (filtered) or 'measured' encoder",

@@ -6,9 +6,10 @@ and the estimate's age in one JointTrajectory: what the controller needs, one
 message per hop), then the acceleration and disturbance again as AccelStamped /
 WrenchStamped for plotting tools.
 
-Voltages: the plant's /mount/applied_voltage (it publishes the voltage a step
-needs before the encoder sample of that step); in realtime with a prediction
-over more than one sample also the commands sent but not yet applied.
+Voltages: the plant's /mount/applied_voltage (lockstep: the voltage a step needs
+before the encoder sample of that step; realtime: the voltage of tick k right
+after encoder sample k, a period before sample k+1 whose step needs it); in
+realtime with delay compensation also the commands sent but not yet applied.
 
 A restarted observer in lockstep joins the running loop deliberately
 (:meth:`ObserverNode._joining`) and starts at the newest sample.
@@ -74,10 +75,10 @@ class ObserverNode(Node):
         qos = sub_qos(sc)
         applied = self.create_subscription(Vector3Stamped, TOPICS['applied_voltage'],
                                            self._on_applied, qos, raw=True)
-        # taken when an encoder sample comes: in realtime the plant publishes the
-        # voltage of its tick just before the encoder sample, and one process's
-        # messages come in the order they were sent (lockstep waits for voltages:
-        # there they must wake the observer)
+        # taken when an encoder sample comes and behind each estimate: in realtime
+        # the voltage of tick k follows encoder sample k, a period before the step
+        # that needs it (lockstep waits for voltages: there they must wake the
+        # observer)
         self.passive_subscriptions = {applied} if self.realtime else set()
         if self._voltage_from_commands(sc):
             # a command stamped s acts over [t_s, t_s+1) when it is in time
