@@ -59,6 +59,8 @@ class PlantNode(Node):
         self.lead = sc.lead                  # command stamp = sample + lead
         self.started = self.finished = False
         self.origin_ns = None                # realtime: sample k due at origin + k ts
+        self.origin_wall_ns = None
+        self._after_tick = []                # realtime: commands that came after their tick
         self.tick_stats = dict(late_ticks=0, max_lateness_us=0.0)
         self._pub_ns = {}                    # sample -> system-clock ns of its encoder
         self.latency = HopLatency().samples  # encoder publish -> command, per sample [us]
@@ -126,6 +128,8 @@ class PlantNode(Node):
             self._replay()
         if self.drive.realtime:
             self.origin_ns = time.monotonic_ns() + 10 * self.ts_ns - self.drive.k * self.ts_ns
+            # the same origin on the system clock, which stamps a message's reception
+            self.origin_wall_ns = time.time_ns() + (self.origin_ns - time.monotonic_ns())
         else:
             self._publish_sample()
 
@@ -240,11 +244,12 @@ class PlantNode(Node):
         self.trace('command_taken', idx)
         drive.stats['commands'] += 1
         if drive.realtime:
-            refused = [d.offer(idx, u) for d, u in zip(self.drives, volts)][0]
-            if refused:
-                drive.stats[refused] += 1
-            elif drive.newest == idx:
-                self._note_latency(idx, info)
+            got = (info or {}).get('received_timestamp') or 0
+            if self.origin_wall_ns is not None and got > self._due_wall_ns(drive.k):
+                # the drive latched at tick k without it: it acts from the next one
+                self._after_tick.append((got, idx, volts, info))
+            else:
+                self._offer(idx, volts, info)
             return
         if self.finished or not self.started:
             return
@@ -253,6 +258,30 @@ class PlantNode(Node):
             return
         self._note_latency(idx, info)
         self._step_lockstep(volts)
+
+    def _due_wall_ns(self, k):
+        """Realtime: when tick k is due, on the system clock (reception stamps)."""
+        return self.origin_wall_ns + k * self.ts_ns
+
+    def _offer(self, idx, volts, info):
+        drive = self.drive
+        refused = [d.offer(idx, u) for d, u in zip(self.drives, volts)][0]
+        if refused:
+            drive.stats[refused] += 1
+        elif drive.newest == idx:
+            self._note_latency(idx, info)
+
+    def _take_commands(self, k):
+        """Realtime tick k: the commands that came by its due time - those taken after
+        an earlier tick's, then those queued now (a later one waits for the next tick)."""
+        due = self._due_wall_ns(k)
+        waiting, self._after_tick = self._after_tick, []
+        for item in waiting:
+            if item[0] <= due:
+                self._offer(*item[1:])
+            else:
+                self._after_tick.append(item)
+        take_all(self.commands, 1000)
 
     def _step_lockstep(self, volts):
         per_axis = [d.apply(u) for d, u in zip(self.drives, volts)]
@@ -304,7 +333,7 @@ class PlantNode(Node):
         self._send_encoder(k)
         for d in self.drives:
             d.published = k
-        take_all(self.commands, 1000)        # what came since the last tick
+        self._take_commands(k)               # what came by the tick's due time
         ticks = [d.tick() for d in self.drives]
         if ticks[0][1]:
             self.get_logger().warn(f'no command for {self.sc.command_timeout_periods} '
