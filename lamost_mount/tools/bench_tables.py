@@ -65,9 +65,10 @@ def _robustness(rows):
 
 def _timing(part):
     lines = ['', '**loop timing** (default controller, sine; the empty loop: the same '
-             'messages over as many processes, nothing else; latency = encoder published '
-             '-> command at the plant, median / p99 ms; CPU per sample of each process, '
-             'µs)', '', '| empty loop | lockstep samples/s | realtime 1 kHz late | '
+             'messages over as many processes, nothing else; late = received after its '
+             "tick's due time; latency = encoder published -> command at the plant, "
+             'median / p99 ms; CPU per sample of each process, µs)', '',
+             '| empty loop | lockstep samples/s | realtime 1 kHz late | '
              'latency median / p99 ms |', '|---|---|---|---|']
     for procs in (2, 3):
         lo, rt = part['ceiling'].get(f'{procs} lockstep', {}), \
