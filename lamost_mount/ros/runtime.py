@@ -105,10 +105,12 @@ class Runtime:
     Parameter services are served from a second wait set every SERVICES_S
     (their latency does not matter, their cost in every wait does)."""
 
-    def __init__(self, nodes, context, take_at_once=TAKE_AT_ONCE):
+    def __init__(self, nodes, context, take_at_once=TAKE_AT_ONCE, busy_poll=False):
         self.nodes = list(nodes)
         self.context = context
         self.take_at_once = take_at_once
+        #: poll the wait set without sleeping (ros/scheduling.py: busy polling)
+        self.busy_poll = busy_poll
         self._shape = None
         self._ws = self._ws_services = None
         self._subs, self._timers, self._services = [], [], []
@@ -181,7 +183,7 @@ class Runtime:
             ws.add_subscription(s.handle)
         for t in self._timers:
             ws.add_timer(t.handle)
-        timeout = int(max_wait_s * 1e9)
+        timeout = 0 if self.busy_poll else int(max_wait_s * 1e9)
         deadlines = self._deadlines()
         if deadlines:
             timeout = min(timeout, max(0, min(deadlines) - time.monotonic_ns()))
@@ -229,7 +231,7 @@ def run_nodes(factories, args=None, name='node'):
     from rclpy.signals import SignalHandlerOptions
 
     stop = StopRequest()
-    scheduling.apply(name)                 # before rclpy's threads: they inherit it
+    applied = scheduling.apply(name)       # before rclpy's threads: they inherit it
     warm_paths()                           # kernels loaded before the node joins the graph
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
@@ -240,7 +242,8 @@ def run_nodes(factories, args=None, name='node'):
         # what start-up built lives as long as the process: out of the collector's
         # sight, so that a full collection does not stall the loop (~0.1 s here)
         gc.freeze()
-        Runtime(nodes, rclpy.get_default_context()).spin(stop)
+        Runtime(nodes, rclpy.get_default_context(),
+                busy_poll=applied['busy_poll'] == 'on').spin(stop)
     except ConfigError as exc:
         print(f'[{name}] refused configuration: {exc}', file=sys.stderr, flush=True)
         code = 2

@@ -1,16 +1,22 @@
-"""Scheduling of a node process: a 1 ns timer slack always, CPU affinity and
-SCHED_FIFO on request.
+"""Scheduling of a node process: a 1 ns timer slack always; CPU affinity,
+SCHED_FIFO and busy polling on request.
 
 Timer slack (``prctl(PR_SET_TIMERSLACK)``, Linux): the kernel may defer a timed
 wake-up of a normal process by this much to merge it with others (50 us by
 default); the plant's tick is such a wake-up. 1 ns asks for the wake-up on time.
 
+Busy polling: the process's runtime never sleeps in its wait set, it polls it
+without a timeout, so the thread is running when the next message or tick comes.
+It costs a whole CPU. On the virtual machine of docs/results.md a thread that
+sleeps between samples, even for 0.1 ms, comes back to cold caches and runs the
+same sample's code two to three times slower than one that never sleeps.
+
 The launcher asks for them in the environment (``--sched fifo:PRIO``,
-``--cpus NODE=CPUS``): LAMOST_MOUNT_SCHED (e.g. 'fifo:10') and LAMOST_MOUNT_CPUS
-(e.g. '1' or '0,1'). :func:`apply` sets them for the process before rclpy
-starts its threads (which then inherit them); what the kernel refused is warned
-about and the node runs on. :data:`APPLIED` is what the node reports on
-/diagnostics.
+``--cpus NODE=CPUS``, ``--busy-poll PROCESS``): LAMOST_MOUNT_SCHED (e.g.
+'fifo:10'), LAMOST_MOUNT_CPUS (e.g. '1' or '0,1') and LAMOST_MOUNT_BUSY_POLL
+('1'). :func:`apply` sets them for the process before rclpy starts its threads
+(which then inherit them); what the kernel refused is warned about and the node
+runs on. :data:`APPLIED` is what the node reports on /diagnostics.
 """
 import ctypes
 import os
@@ -18,8 +24,9 @@ import sys
 
 SCHED_ENV = 'LAMOST_MOUNT_SCHED'
 CPUS_ENV = 'LAMOST_MOUNT_CPUS'
+BUSY_POLL_ENV = 'LAMOST_MOUNT_BUSY_POLL'
 #: what this process runs with, for /diagnostics
-APPLIED = {'sched': 'other', 'cpus': 'all', 'timer_slack_ns': 'default'}
+APPLIED = {'sched': 'other', 'cpus': 'all', 'timer_slack_ns': 'default', 'busy_poll': 'off'}
 PR_SET_TIMERSLACK = 29
 
 
@@ -30,6 +37,10 @@ def _warn(name, msg):
 def apply(name, env=os.environ):
     """Set the scheduling the environment asks for; returns APPLIED."""
     _timer_slack(name)
+    busy = env.get(BUSY_POLL_ENV, '')
+    if busy not in ('', '0', '1'):
+        _warn(name, f'{BUSY_POLL_ENV}={busy!r} not understood (0 or 1)')
+    APPLIED['busy_poll'] = 'on' if busy == '1' else 'off'
     cpus = env.get(CPUS_ENV, '')
     if cpus:
         try:

@@ -28,6 +28,7 @@ from ..core.config import to_param_file
 from ..core.loop.warm import warm_in_subprocess
 from ..ros.recorder_node import RecorderNode
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
+from ..ros.scheduling import BUSY_POLL_ENV, SCHED_ENV
 from .graph_report import report
 from .interruptions import OUTPUT_OF, Interruption
 
@@ -75,6 +76,16 @@ def default_layout(sc, faults=(), external=None):
     if sc.mode != 'realtime' or faults or external:
         return 'processes'
     return 'container'
+
+
+def default_busy_poll(sc, layout, cpus=None):
+    """The processes that busy-poll unless the user says otherwise: in realtime the
+    container, when the machine has a second CPU for everything else (on the
+    two-core machine of docs/results.md it is what keeps the 1 kHz deadlines)."""
+    cpus = os.cpu_count() if cpus is None else cpus
+    if sc.mode == 'realtime' and layout == 'container' and cpus >= 2:
+        return ('container',)
+    return ()
 
 
 def node_command(name, params_file, extra=(), external=None):
@@ -237,7 +248,7 @@ class GraphRun:
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                  layout=None, container=False, record=None, plot=None, faults=(),
                  respawn=True, monitor=None, node_prefix=None, scheduling=None,
-                 external=None, reference_obj=None):
+                 external=None, reference_obj=None, busy_poll=None):
         self.layout = 'container' if container else (
             layout or default_layout(sc, faults, external))
         if self.layout not in LAYOUTS:
@@ -251,7 +262,9 @@ class GraphRun:
         self.sc, self.progress = sc, progress
         self.reference_obj = reference_obj
         self.record, self.plot, self.monitor = record, plot, monitor
-        self.scheduling = scheduling or {}       # {process or '*': {env var: value}}
+        # {process or '*': {env var: value}}
+        self.scheduling = {k: dict(v) for k, v in (scheduling or {}).items()}
+        self._busy_poll(sc, busy_poll)
         self.respawn = respawn and self.layout != 'container'
         self.node_prefix = node_prefix
         self.domain = pick_domain_id(domain_id)
@@ -268,6 +281,24 @@ class GraphRun:
         self.interrupted = False
         self.graph = self.recording = None
         self.marks = {}                  # wall-clock marks (s since the start)
+
+    def _busy_poll(self, sc, busy_poll):
+        """Ask the processes of ``busy_poll`` (None: the default) to busy-poll; never one
+        with SCHED_FIFO (a real-time thread that never sleeps starves the others on
+        its CPU): that is refused, and the default leaves those out."""
+        fifo = {n for n in self.processes
+                if SCHED_ENV in {**self.scheduling.get('*', {}), **self.scheduling.get(n, {})}}
+        if busy_poll is None:
+            busy_poll = [n for n in default_busy_poll(sc, self.layout) if n not in fifo]
+        for name in busy_poll:
+            if name != '*' and name not in self.processes:
+                raise ValueError(f'busy poll: unknown process {name!r} (in the {self.layout} '
+                                 f'layout one of {", ".join(self.processes)}, or *)')
+            if fifo & (set(self.processes) if name == '*' else {name}):
+                raise ValueError(f'busy poll: {name!r} also asks for SCHED_FIFO, which would '
+                                 'starve every other thread on its CPU')
+            self.scheduling.setdefault(name, {})[BUSY_POLL_ENV] = '1'
+        self.busy_poll = tuple(busy_poll)
 
     # ------------------------------------------------------------------ start
     def _environment(self):

@@ -104,7 +104,8 @@ def _counters(status):
     out['rejected_commands'] = plant.integer('rejected_nonfinite') + plant.integer(
         'rejected_future')
     out['scheduling'] = {node: {'sched': st.get('sched', 'other'), 'cpus': st.get('cpus', 'all'),
-                                'timer_slack_ns': st.get('timer_slack_ns', 'default')}
+                                'timer_slack_ns': st.get('timer_slack_ns', 'default'),
+                                'busy_poll': st.get('busy_poll', 'off')}
                          for node, st in status.items()}
     out['hop_latency_us'] = {
         hop: {q: float(status[node][f'hop_{hop}_{q}_us']) for q in ('median', 'p99', 'max')

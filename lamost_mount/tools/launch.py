@@ -76,6 +76,11 @@ def build_parser():
     ap.add_argument('--cpus', action='append', default=[], metavar='PROCESS=CPUS',
                     help="pin a process (plant, servo, observer, controller, container, or "
                          "'*') to CPUs, e.g. plant=0 servo=1; repeatable")
+    ap.add_argument('--busy-poll', action='append', default=[], metavar='PROCESS',
+                    help="let a process (as for --cpus) poll for its messages without "
+                         "sleeping, at the cost of a whole CPU; 'none' for no process. "
+                         "Default: the container in realtime on a machine with 2 or more "
+                         "CPUs, else none; repeatable")
     ap.add_argument('--foxglove', nargs='?', type=int, const=8765, metavar='PORT',
                     help='serve every topic live to Foxglove Studio on ws://127.0.0.1:PORT '
                          '(default 8765; lamost-mount-foxglove beside the graph)')
@@ -93,6 +98,17 @@ def parse_scheduling(args):
             raise ConfigError(f'--cpus expects PROCESS=CPUS (e.g. plant=0), got {item!r}')
         out.setdefault(name, {})[CPUS_ENV] = cpus
     return out
+
+
+def parse_busy_poll(items):
+    """The processes of --busy-poll (None: the default, (): none)."""
+    if not items:
+        return None
+    if 'none' in items:
+        if len(items) > 1:
+            raise ConfigError(f"--busy-poll: 'none' with processes {items}")
+        return ()
+    return tuple(items)
 
 
 def parse_external(items):
@@ -152,6 +168,7 @@ def launch(args):
         faults = parse_faults(args.fault)
         scheduling = parse_scheduling(args)
         external = parse_external(args.external)
+        busy_poll = parse_busy_poll(args.busy_poll)
     except ConfigError as exc:
         print(f'lamost-mount-launch: {exc}', file=sys.stderr)
         return 2
@@ -170,7 +187,7 @@ def launch(args):
                           container=args.container,
                           record=record_path(args.record, ref, refs), plot=args.plot,
                           faults=faults, respawn=not args.no_respawn, scheduling=scheduling,
-                          external=external, reference_obj=track)
+                          external=external, reference_obj=track, busy_poll=busy_poll)
         except ValueError as exc:            # a fault for a process this layout lacks
             print(f'lamost-mount-launch: {exc}', file=sys.stderr)
             return 2

@@ -314,17 +314,22 @@ def test_compensation_over_two_samples_in_the_graph_reproduces_offline(domain):
 
 
 def test_scheduling_is_applied_and_reported(domain):
-    """--sched / --cpus reach the node processes, which report what they run with (a
-    refusal would be warned about and reported as 'other' / 'all')."""
+    """--sched / --cpus / --busy-poll reach the node processes, which report what they
+    run with (a refusal would be warned about and reported as 'other' / 'all'); a
+    busy-polling observer still reproduces the offline run."""
     from lamost_mount.ros.scheduling import CPUS_ENV, SCHED_ENV
     sc = Scenario(duration_s=1.0, settle_s=0.5)
     m = run_graph(sc, domain_id=domain, progress=False, scheduling={
-        '*': {SCHED_ENV: 'fifo:5'}, 'plant': {CPUS_ENV: '0'}})
+        'plant': {SCHED_ENV: 'fifo:5', CPUS_ENV: '0'}}, busy_poll=('observer',))
     assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     granted = os.geteuid() == 0
     assert m['scheduling']['plant'] == {'sched': 'fifo:5' if granted else 'other',
-                                        'cpus': '0', 'timer_slack_ns': '1'}
-    assert m['scheduling']['observer']['cpus'] == 'all'
+                                        'cpus': '0', 'timer_slack_ns': '1',
+                                        'busy_poll': 'off'}
+    assert m['scheduling']['observer'] == {'sched': 'other', 'cpus': 'all',
+                                           'timer_slack_ns': '1', 'busy_poll': 'on'}
+    off, _ = simulate(sc)
+    assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
     assert_no_node_left(domain)
 
 

@@ -1,0 +1,69 @@
+"""Which node processes busy-poll, and how a process reads the request."""
+import pytest
+
+from lamost_mount.core.config import ConfigError, Scenario
+from lamost_mount.ros import scheduling
+from lamost_mount.tools.graph import GraphRun, default_busy_poll
+from lamost_mount.tools.launch import build_parser, parse_busy_poll
+
+
+def test_by_default_only_the_realtime_container_busy_polls_and_only_with_a_spare_cpu():
+    rt, ls = Scenario(mode='realtime'), Scenario(mode='lockstep')
+    assert default_busy_poll(rt, 'container', cpus=2) == ('container',)
+    assert default_busy_poll(rt, 'container', cpus=1) == ()
+    assert default_busy_poll(rt, 'servo', cpus=2) == ()
+    assert default_busy_poll(rt, 'processes', cpus=8) == ()
+    assert default_busy_poll(ls, 'container', cpus=8) == ()
+
+
+def test_launcher_option_none_processes_and_refusals():
+    ap = build_parser()
+    assert parse_busy_poll(ap.parse_args([]).busy_poll) is None
+    assert parse_busy_poll(ap.parse_args(['--busy-poll', 'none']).busy_poll) == ()
+    args = ap.parse_args(['--busy-poll', 'plant', '--busy-poll', 'servo'])
+    assert parse_busy_poll(args.busy_poll) == ('plant', 'servo')
+    with pytest.raises(ConfigError, match='none'):
+        parse_busy_poll(['none', 'plant'])
+
+
+def test_the_request_reaches_the_process_environment_and_unknown_processes_are_refused(
+        tmp_path):
+    sc = Scenario(mode='realtime')
+    run = GraphRun(sc, layout='servo', busy_poll=('plant', 'servo'), log_dir=str(tmp_path))
+    assert run.scheduling['plant'][scheduling.BUSY_POLL_ENV] == '1'
+    assert run.scheduling['servo'][scheduling.BUSY_POLL_ENV] == '1'
+    env = GraphRun(sc, layout='container', log_dir=str(tmp_path)).scheduling
+    assert env.get('container', {}).get(scheduling.BUSY_POLL_ENV) == (
+        '1' if default_busy_poll(sc, 'container') else None)
+    assert GraphRun(sc, layout='container', busy_poll=(), log_dir=str(tmp_path)).scheduling == {}
+    with pytest.raises(ValueError, match="unknown process 'observer'"):
+        GraphRun(sc, layout='servo', busy_poll=('observer',), log_dir=str(tmp_path))
+
+
+def test_never_with_sched_fifo(tmp_path):
+    sc = Scenario(mode='realtime')
+    fifo = {'*': {scheduling.SCHED_ENV: 'fifo:10'}}
+    run = GraphRun(sc, layout='container', scheduling=fifo, log_dir=str(tmp_path))
+    assert run.busy_poll == () and scheduling.BUSY_POLL_ENV not in run.scheduling['*']
+    with pytest.raises(ValueError, match='SCHED_FIFO'):
+        GraphRun(sc, layout='container', scheduling=fifo, busy_poll=('container',),
+                 log_dir=str(tmp_path))
+    servo = {'plant': {scheduling.SCHED_ENV: 'fifo:10'}}
+    run = GraphRun(sc, layout='servo', scheduling=servo, busy_poll=('servo',),
+                   log_dir=str(tmp_path))
+    assert run.scheduling['servo'] == {scheduling.BUSY_POLL_ENV: '1'}
+    with pytest.raises(ValueError, match='SCHED_FIFO'):
+        GraphRun(sc, layout='servo', scheduling=servo, busy_poll=('*',), log_dir=str(tmp_path))
+
+
+@pytest.mark.parametrize('value, applied', [('1', 'on'), ('0', 'off'), ('', 'off'),
+                                            ('yes', 'off')])
+def test_a_process_reports_what_it_was_asked(value, applied, capsys):
+    saved = dict(scheduling.APPLIED)
+    try:
+        got = scheduling.apply('test', {scheduling.BUSY_POLL_ENV: value})
+        assert got['busy_poll'] == applied
+        assert ('not understood' in capsys.readouterr().err) == (value == 'yes')
+    finally:
+        scheduling.APPLIED.clear()
+        scheduling.APPLIED.update(saved)
