@@ -61,6 +61,7 @@ def main():
                'sample': int(st.get('sample', 0)),
                'late_commands': int(st.get('late_commands', 0)),
                'late_ticks': int(st.get('late_ticks', 0)),
+               'degraded_commands': recorder.status('controller').integer('degraded_commands'),
                'rss_kib': {n: rss_kib(p.pid) for n, p in graph.procs.items()}}
         if rows:
             prev = rows[-1]
@@ -68,7 +69,8 @@ def main():
             row['late_rate'] = (row['late_commands'] - prev['late_commands']) / ds
         rows.append(row)
         print(f"{row['wall_s']:7.1f} s  sample {row['sample']:7d}  late rate "
-              f"{100 * row.get('late_rate', float('nan')):5.1f} %  RSS "
+              f"{100 * row.get('late_rate', float('nan')):5.1f} %  degraded "
+              f"{row['degraded_commands']:6d}  RSS "
               + ', '.join(f'{n} {v / 1024:.1f} MiB' for n, v in row['rss_kib'].items()
                           if v is not None), flush=True)
 
@@ -77,7 +79,11 @@ def main():
            'layout': args.layout, 'machine': machine(), 'date': time.strftime('%Y-%m-%d'),
            'rms_arcsec': m.get('position_error_rms_arcsec'),
            'late_commands': m.get('late_commands'), 'missed_commands': m.get('missed_commands'),
-           'failure': m.get('failure')}
+           'failure': m.get('failure'), 'delay_compensation': args.delay_compensation,
+           'degraded_commands': m.get('degraded_commands'),
+           'degraded_entries': m.get('degraded_entries'),
+           'safe_state_entries': m.get('safe_state_entries'),
+           'scheduling': m.get('scheduling')}
     if len(rows) >= 4:
         # the nodes' latency windows (100 000 samples) fill in the first 100 s at
         # 1 kHz: growth is judged on the second half of the run
@@ -99,10 +105,17 @@ def main():
         out['late_rate_first_half'] = float(np.mean(lr[:half]))
         out['late_rate_second_half'] = float(np.mean(lr[half:]))
         out['late_rate_slope_per_min'] = float(np.polyfit(t, lr, 1)[0])
+        out['late_rate_worst_window'] = float(np.max(lr))
         print(f"late-command rate: first half {100 * out['late_rate_first_half']:.1f} %, "
               f"second half {100 * out['late_rate_second_half']:.1f} %, slope "
-              f"{100 * out['late_rate_slope_per_min']:+.3f} %/min")
-    print(f"run: late {m.get('late_commands')}, missed {m.get('missed_commands')}, "
+              f"{100 * out['late_rate_slope_per_min']:+.3f} %/min, worst window "
+              f"{100 * out['late_rate_worst_window']:.2f} %")
+    polling = sorted({n for n, st in (m.get('scheduling') or {}).items()
+                      if st.get('busy_poll') == 'on'})
+    print(f"run: late {m.get('late_commands')}, missed {m.get('missed_commands')}, RMS "
+          f"{m.get('position_error_rms_arcsec')}\", degraded law {m.get('degraded_commands')} "
+          f"commands in {m.get('degraded_entries')} entries, safe state "
+          f"{m.get('safe_state_entries')} entries, busy-polling nodes {polling or 'none'}, "
           f"failure {m.get('failure')}")
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:

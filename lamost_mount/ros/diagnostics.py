@@ -8,11 +8,16 @@ from collections import deque
 import os
 import time
 
+import numpy as np
+
 from . import scheduling
 from .messages import JOINT
 
 #: latency windows: the last this many samples (bounded memory in long runs)
 WINDOW = 100_000
+#: their histograms: 1 us bins up to this many us (longer ones in the top bin;
+#: a p99 beyond 50 ms reads 49 999)
+BINS = 50_000
 
 
 def diag_status(name, level, message, values):
@@ -57,6 +62,43 @@ def percentiles(values, prefix):
             f'{prefix}_max_us': lat[-1]}
 
 
+class LatencyWindow:
+    """Latencies [us] of the last WINDOW samples, summarised without sorting them.
+
+    A histogram of the window in 1 us bins gives the median and p99 (rounded down to
+    the microsecond; beyond BINS us they read BINS - 1); the max is the largest value
+    since the start, exact. A summary costs a cumulative sum over the bins, a fraction
+    of a millisecond: sorting the window took ~20 ms here, and the loop of a node
+    process stalls for as long as its 1 Hz status takes."""
+
+    def __init__(self):
+        self.window = deque()
+        self.counts = np.zeros(BINS, dtype=np.int64)
+        self.max = None
+
+    def __len__(self):
+        return len(self.window)
+
+    def append(self, us):
+        b = min(max(int(us), 0), BINS - 1)
+        if len(self.window) == WINDOW:
+            self.counts[self.window.popleft()] -= 1
+        self.window.append(b)
+        self.counts[b] += 1
+        if self.max is None or us > self.max:
+            self.max = us
+
+    def summary(self, prefix):
+        """{prefix_median_us, prefix_p99_us, prefix_max_us}, as :func:`percentiles`."""
+        n = len(self.window)
+        if not n:
+            return {}
+        cum = np.cumsum(self.counts)
+        rank = np.searchsorted(cum, [n // 2 + 1, min(n - 1, int(0.99 * n)) + 1])
+        return {f'{prefix}_median_us': float(rank[0]), f'{prefix}_p99_us': float(rank[1]),
+                f'{prefix}_max_us': float(self.max)}
+
+
 class HopLatency:
     """Per-hop topic latency of one input: DDS received - source timestamp [us].
 
@@ -64,7 +106,7 @@ class HopLatency:
     one host): the publish-to-take latency of that topic."""
 
     def __init__(self):
-        self.samples = deque(maxlen=WINDOW)
+        self.samples = LatencyWindow()
 
     def add(self, info):
         try:
@@ -74,7 +116,7 @@ class HopLatency:
         self.samples.append(dt)
 
     def summary(self, prefix):
-        return percentiles(self.samples, prefix)
+        return self.samples.summary(prefix)
 
 
 class RateMeter:

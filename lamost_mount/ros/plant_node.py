@@ -30,7 +30,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ..core.config import PLANT, ConfigError
 from ..core.loop.checkpoint import load_checkpoint, save_checkpoint, snapshot
 from ..core.loop.drive import DrivePath
-from .diagnostics import HopLatency, Trace, percentiles, publish_status
+from .diagnostics import HopLatency, LatencyWindow, Trace, publish_status
 from .wire import Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
@@ -63,7 +63,7 @@ class PlantNode(Node):
         self._after_tick = []                # realtime: commands that came after their tick
         self.tick_stats = dict(late_ticks=0, max_lateness_us=0.0)
         self._pub_ns = {}                    # sample -> system-clock ns of its encoder
-        self.latency = HopLatency().samples  # encoder publish -> command, per sample [us]
+        self.latency = LatencyWindow()       # encoder publish -> command, per sample [us]
         self.hop = HopLatency()              # /mount/drive_voltage publish -> take
         self.trace = Trace('plant')
         self.wall = [None, None]             # run start, end (monotonic s)
@@ -381,7 +381,7 @@ class PlantNode(Node):
             values['schedule_origin_ns'] = self.origin_ns
             due = self.origin_ns + drive.k * self.ts_ns      # how far behind the schedule
             values['schedule_lag_s'] = max(0.0, (time.monotonic_ns() - due) / 1e9)
-        values.update(percentiles(self.latency, 'loop_latency'))
+        values.update(self.latency.summary('loop_latency'))
         values.update(self.hop.summary('hop_command'))
         publish_status(self.pub_diag, 'lamost_mount/plant', *self._level(), values,
                        self.sclock.to_msg(drive.k, Time()))

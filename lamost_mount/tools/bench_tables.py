@@ -67,7 +67,9 @@ def _timing(part):
     lines = ['', '**loop timing** (default controller, sine; the empty loop: the same '
              'messages over as many processes, nothing else; late = received after its '
              "tick's due time; latency = encoder published -> command at the plant, "
-             'median / p99 ms; CPU per sample of each process, µs)', '',
+             'median / p99 ms; CPU per sample of each process, µs; busy poll: the '
+             'process polls for its messages without sleeping, and its CPU per sample '
+             'is its whole CPU)', '',
              '| empty loop | lockstep samples/s | realtime 1 kHz late | '
              'latency median / p99 ms |', '|---|---|---|---|']
     for procs in (2, 3):

@@ -6,9 +6,11 @@ in lockstep and realtime; the graph in lockstep in every layout (samples per
 second, and as a share of the empty loop with as many processes); the graph in
 realtime at 1 kHz and 2 kHz per layout, without and with delay compensation - in
 the 'processes' layout with the compensation set to the loop delay measured in
-the run before it. Per run: late and missed commands, the tracking error, the loop
-latency (encoder published -> command received at the plant), CPU per sample of each
-process and the start-up time (launch -> first sample).
+the run before it; at 1 kHz also the container without busy polling and the servo
+layout with both processes busy-polling. Per run: late and missed commands, the
+tracking error, the loop latency (encoder published -> command received at the
+plant), CPU per sample of each process (a busy-polling process uses its whole CPU)
+and the start-up time (launch -> first sample).
 """
 import math
 import os
@@ -66,21 +68,37 @@ def lockstep_rows(duration, ceiling):
     return rows
 
 
+#: realtime runs per rate: (layout, busy-polling processes or None for the
+#: launcher's default, the rates it runs at)
+REALTIME = (('container', None, (1000.0, 2000.0)), ('container', (), (1000.0,)),
+            ('servo', None, (1000.0, 2000.0)), ('servo', ('plant', 'servo'), (1000.0,)),
+            ('processes', None, (1000.0, 2000.0)))
+
+
+def _polling(m):
+    """', busy poll' if a node process of the run busy-polled."""
+    on = any(st.get('busy_poll') == 'on' for st in m.get('scheduling', {}).values())
+    return ', busy poll' if on else ''
+
+
 def realtime_rows(duration):
     rows = []
     for rate in (1000.0, 2000.0):
-        for layout in ('container', 'servo', 'processes'):
+        for layout, busy_poll, rates in REALTIME:
+            if rate not in rates:
+                continue
             base = Scenario(mode='realtime', rate_hz=rate, duration_s=duration,
                             settle_s=min(2.0, duration / 2))
             for comp in (0, 1):
                 sc = base.replace(delay_compensation=True,
                                   delay_compensation_steps=comp) if comp else base
-                label = f'realtime {rate / 1000:g} kHz, {layout}' + (
-                    f', compensation {comp}' if comp else '')
-                print(f'  timing: {label}', file=sys.stderr, flush=True)
-                m = run_graph(sc, progress=False, layout=layout)
+                label = f'realtime {rate / 1000:g} kHz, {layout}'
+                comp_label = f', compensation {comp}' if comp else ''
+                print(f'  timing: {label}{comp_label}', file=sys.stderr, flush=True)
+                m = run_graph(sc, progress=False, layout=layout, busy_poll=busy_poll)
                 if STOP.is_set():
                     return rows
+                label += _polling(m) + comp_label
                 rows.append(row(label, m))
                 if not comp and layout == 'processes' and rate == 1000.0:
                     rows += measured_compensation(base, m, layout, label)
