@@ -14,6 +14,10 @@ from .qos import RECORD_QOS
 #: a reliable writer's history reaches a late reader after its next heartbeat
 #: (Fast DDS: 3 s) - sometimes at once, sometimes seconds later
 HISTORY_WAIT_S = 6.0
+#: the history is taken as complete once nothing new came for this long: it may
+#: come in parts (the writer's repairs), and a part must not pass for the whole
+QUIET_S = 1.0
+REALTIME_QUIET_S = 0.3
 
 
 class Resume:
@@ -34,7 +38,10 @@ class Resume:
 
     def complete(self):
         """The history arrived: it reaches the checkpoint's sample and no new sample
-        came for 0.3 s; or nothing came for HISTORY_WAIT_S after matching."""
+        came for a while - in lockstep (where every sample was answered) without a
+        gap from there to its newest, quiet for QUIET_S; in realtime (where some
+        samples may have no command) quiet for REALTIME_QUIET_S. Or HISTORY_WAIT_S
+        passed since matching."""
         now = time.monotonic()
         if self.sub.get_publisher_count() < 1:
             self.matched_at = None
@@ -47,8 +54,12 @@ class Resume:
             return False
         if now - self.matched_at >= HISTORY_WAIT_S:
             return True
-        reaches = any(j >= self.node.drive.k - 1 for j in self.history)
-        return reaches and now - t >= 0.3
+        first = self.node.drive.k - 1
+        newest = max(self.history, default=first - 1)
+        if self.node.drive.realtime:
+            return newest >= first and now - t >= REALTIME_QUIET_S
+        whole = newest >= first and all(j in self.history for j in range(first, newest + 1))
+        return whole and now - t >= QUIET_S
 
     def take(self):
         """The history, and the subscription gone."""
