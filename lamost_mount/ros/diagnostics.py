@@ -52,13 +52,18 @@ class StatusValues(dict):
         return int(self.number(key, default))
 
 
+def _ranks(n):
+    """The 0-based ranks of the median and the p99 among n sorted values."""
+    return n // 2, min(n - 1, int(0.99 * n))
+
+
 def percentiles(values, prefix):
     """{prefix_median_us, prefix_p99_us, prefix_max_us} of a latency window [us]."""
     if not values:
         return {}
     lat = sorted(values)
-    return {f'{prefix}_median_us': lat[len(lat) // 2],
-            f'{prefix}_p99_us': lat[min(len(lat) - 1, int(0.99 * len(lat)))],
+    median, p99 = _ranks(len(lat))
+    return {f'{prefix}_median_us': lat[median], f'{prefix}_p99_us': lat[p99],
             f'{prefix}_max_us': lat[-1]}
 
 
@@ -94,7 +99,8 @@ class LatencyWindow:
         if not n:
             return {}
         cum = np.cumsum(self.counts)
-        rank = np.searchsorted(cum, [n // 2 + 1, min(n - 1, int(0.99 * n)) + 1])
+        # the value of rank r is the first bin holding more than r values
+        rank = np.searchsorted(cum, [r + 1 for r in _ranks(n)])
         return {f'{prefix}_median_us': float(rank[0]), f'{prefix}_p99_us': float(rank[1]),
                 f'{prefix}_max_us': float(self.max)}
 
