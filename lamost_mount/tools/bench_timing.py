@@ -2,8 +2,10 @@
 
 In one run (so the figures compare on one machine state): the empty loops
 (tools/empty_loop.py: the loop's messages over 2 and 3 processes, nothing else)
-in lockstep and realtime; the graph in lockstep in every layout (samples per
-second, and as a share of the empty loop with as many processes); the graph in
+in lockstep and realtime, sleeping and with two processes busy-polling; the graph
+in lockstep in every layout, and in the servo and processes layouts with two
+processes busy-polling (samples per second, and as a share of the empty loop with
+as many processes, polling as many); the graph in
 realtime at 1 kHz and 2 kHz per layout, without and with delay compensation - in
 the 'processes' layout with the compensation set to the loop delay measured in
 the run before it; at 1 kHz also the container without busy polling and the servo
@@ -28,15 +30,22 @@ EXAMPLE_PID = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
 CEILING_OF = {'servo': 2, 'processes': 3, 'container': 2}
 
 
+#: the empty loops measured: (processes, mode, two processes busy-polling)
+EMPTY = [(p, m, b) for b in (False, True) for p in (2, 3) for m in ('lockstep', 'realtime')]
+
+
+def ceiling_key(procs, mode, busy_poll=False):
+    return f'{procs} {mode}' + (' busy poll' if busy_poll else '')
+
+
 def ceilings(samples=5000):
-    """{(processes, mode): figures} of the empty loops."""
+    """{ceiling_key: figures} of the empty loops."""
     out = {}
-    for procs in (2, 3):
-        for mode in ('lockstep', 'realtime'):
-            print(f'  timing: empty loop, {procs} processes, {mode}', file=sys.stderr,
-                  flush=True)
-            out[f'{procs} {mode}'] = measure(procs, mode, 1000.0, samples,
-                                             stop=STOP.is_set) or {}
+    for procs, mode, busy in EMPTY:
+        key = ceiling_key(procs, mode, busy)
+        print(f'  timing: empty loop, {key}', file=sys.stderr, flush=True)
+        out[key] = measure(procs, mode, 1000.0, samples, stop=STOP.is_set,
+                           busy_poll=busy) or {}
     return out
 
 
@@ -55,16 +64,24 @@ def row(label, m, ceiling=None):
             'startup_s': m.get('startup_s', math.nan), 'failure': m.get('failure')}
 
 
+#: lockstep runs: (layout, busy-polling processes or None for the default)
+LOCKSTEP = (('processes', None), ('servo', None), ('container', None),
+            ('processes', ('plant', 'observer')), ('servo', ('plant', 'servo')))
+
+
 def lockstep_rows(duration, ceiling):
     rows = []
-    for layout in ('processes', 'servo', 'container'):
-        print(f'  timing: lockstep, {layout}', file=sys.stderr, flush=True)
+    for layout, busy_poll in LOCKSTEP:
+        label = f'lockstep 1 kHz, {layout}' + (
+            f", busy poll {' + '.join(busy_poll)}" if busy_poll else '')
+        print(f'  timing: {label}', file=sys.stderr, flush=True)
         m = run_graph(Scenario(duration_s=duration, settle_s=min(2.0, duration / 2)),
-                      progress=False, layout=layout)
+                      progress=False, layout=layout, busy_poll=busy_poll)
         if m.get('interrupted'):
             break
-        c = ceiling.get(f'{CEILING_OF[layout]} lockstep', {}).get('samples_per_s')
-        rows.append(row(f'lockstep 1 kHz, {layout}', m, c))
+        c = ceiling.get(ceiling_key(CEILING_OF[layout], 'lockstep', bool(busy_poll)),
+                        {}).get('samples_per_s')
+        rows.append(row(label, m, c))
     return rows
 
 

@@ -6,7 +6,10 @@ passes it to a *tail*, the tail answers the head. lockstep: the head publishes
 k+1 when the answer to k is back (samples per wall second); realtime: the head
 publishes sample k at origin + k / rate and counts a tick at which the answer to
 the previous sample is not back as late. Over three processes (as the 'processes'
-layout) or two (head | mid + tail in one process, as 'servo').
+layout) or two (head | mid + tail in one process, as 'servo'). With
+``--busy-poll`` the processes of the head and the mid poll their wait sets without
+sleeping, as the nodes' ``--busy-poll`` does (the tail of three processes sleeps:
+no more polling processes than two CPUs).
 
     python -m lamost_mount.tools.empty_loop --processes 2 --mode lockstep --samples 5000
 
@@ -90,13 +93,17 @@ class Hop(Node):
             self.count_publishers(LISTENS[self.role]) > 0
 
 
-def run_roles(roles, mode, rate, samples, limit_s=120.0):
+#: the roles whose process polls with --busy-poll
+POLLING = ('head', 'mid')
+
+
+def run_roles(roles, mode, rate, samples, limit_s=120.0, busy_poll=False):
     """One process of the loop: its roles until the head is done; the head's figures."""
     stop = StopRequest()
     rclpy.init()
     hops = [Hop(r, mode, rate, samples) for r in roles]
     head = hops[0] if hops[0].role == 'head' else None
-    rt = Runtime(hops, rclpy.get_default_context())
+    rt = Runtime(hops, rclpy.get_default_context(), busy_poll=busy_poll)
     end, settled = time.monotonic() + limit_s, None
     while not stop.poll() and time.monotonic() < end:
         rt.spin_once(0.05)
@@ -112,23 +119,27 @@ def run_roles(roles, mode, rate, samples, limit_s=120.0):
     if head is not None and head.t1 is not None:
         out = {'samples_per_s': head.k / max(head.t1 - head.t0, 1e-9),
                'late_pct': 100.0 * head.late / max(head.k - 1, 1), 'samples': head.k,
+               'busy_poll': rt.busy_poll,
                **percentiles(head.latency_us, 'latency'),
                **percentiles(head.tick_late_us, 'tick_lateness')}
     rclpy.try_shutdown()
     return out
 
 
-def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False):
-    """Run the loop over 2 or 3 processes; the head's figures (None if it failed or
-    ``stop()`` said so)."""
+def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False,
+            busy_poll=False):
+    """Run the loop over 2 or 3 processes (``busy_poll``: those of POLLING poll); the
+    head's figures (None if it failed or ``stop()`` said so)."""
     env = dict(os.environ, **{PARENT_ENV: str(os.getpid())})
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if 'ROS_DOMAIN_ID' not in os.environ:
         env['ROS_DOMAIN_ID'] = str(180 + os.getpid() % 50)
     procs = [subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.empty_loop',
                                '--roles', ','.join(roles), '--mode', mode, '--rate', str(rate),
-                               '--samples', str(samples)], env=env, stdout=subprocess.PIPE,
-                              text=True) for roles in SPLITS[processes]]
+                               '--samples', str(samples),
+                               *(['--busy-poll'] if busy_poll and roles[0] in POLLING else [])],
+                              env=env, stdout=subprocess.PIPE, text=True)
+             for roles in SPLITS[processes]]
     out = ''
     try:
         end = time.monotonic() + 180.0
@@ -152,12 +163,15 @@ def main(argv=None):
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--samples', type=int, default=5000)
+    ap.add_argument('--busy-poll', action='store_true',
+                    help="the head's and the mid's processes poll without sleeping")
     args = ap.parse_args(argv)
     if args.roles:
-        print(json.dumps(run_roles(args.roles.split(','), args.mode, args.rate, args.samples)),
-              flush=True)
+        print(json.dumps(run_roles(args.roles.split(','), args.mode, args.rate, args.samples,
+                                   busy_poll=args.busy_poll)), flush=True)
         return 0
-    print(json.dumps(measure(args.processes, args.mode, args.rate, args.samples)))
+    print(json.dumps(measure(args.processes, args.mode, args.rate, args.samples,
+                             busy_poll=args.busy_poll)))
     return 0
 
 

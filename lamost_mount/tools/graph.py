@@ -78,11 +78,19 @@ def default_layout(sc, faults=(), external=None):
     return 'container'
 
 
+def usable_cpus():
+    """The CPUs this process (and the nodes it starts) may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 def default_busy_poll(sc, layout, cpus=None):
     """The processes that busy-poll unless the user says otherwise: in realtime the
     container, when the machine has a second CPU for everything else (on the
     two-core machine of docs/results.md it is what keeps the 1 kHz deadlines)."""
-    cpus = os.cpu_count() if cpus is None else cpus
+    cpus = usable_cpus() if cpus is None else cpus
     if sc.mode == 'realtime' and layout == 'container' and cpus >= 2:
         return ('container',)
     return ()
@@ -285,7 +293,9 @@ class GraphRun:
     def _busy_poll(self, sc, busy_poll):
         """Ask the processes of ``busy_poll`` (None: the default) to busy-poll; never one
         with SCHED_FIFO (a real-time thread that never sleeps starves the others on
-        its CPU): that is refused, and the default leaves those out."""
+        its CPU): that is refused, and the default leaves those out. Each polling
+        process takes a whole CPU: more of them than the run's CPUs are refused too
+        (three on two CPUs starved the lockstep ring for minutes)."""
         fifo = {n for n in self.processes
                 if SCHED_ENV in {**self.scheduling.get('*', {}), **self.scheduling.get(n, {})}}
         if busy_poll is None:
@@ -298,6 +308,12 @@ class GraphRun:
                 raise ValueError(f'busy poll: {name!r} also asks for SCHED_FIFO, which would '
                                  'starve every other thread on its CPU')
             self.scheduling.setdefault(name, {})[BUSY_POLL_ENV] = '1'
+        polling = set(self.processes) if '*' in busy_poll else set(busy_poll)
+        cpus = usable_cpus()
+        if len(polling) > cpus:
+            raise ValueError(f'busy poll: {len(polling)} processes ({", ".join(sorted(polling))})'
+                             f' would each take a whole CPU of the {cpus} this run may use; '
+                             f'at most {cpus}')
         self.busy_poll = tuple(busy_poll)
 
     # ------------------------------------------------------------------ start

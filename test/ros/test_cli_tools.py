@@ -193,3 +193,16 @@ def test_yaml_of_a_nested_message_is_what_ros2_topic_echo_prints():
                     '  message: tracking\n  hardware_id: azimuth\n  values:\n'
                     '  - key: hosm_gain\n    value: \'12\'\n')
     assert plain_value(list(range(200)), 128)[-2:] == [127, '...']
+
+
+@pytest.mark.parametrize('busy_poll', [False, True])
+def test_empty_loop_runs_its_samples_over_two_processes(domain, busy_poll):
+    """The machine's ceiling of the timing benchmark (tools/empty_loop.py)."""
+    out = subprocess.run([sys.executable, '-m', 'lamost_mount.tools.empty_loop',
+                          '--processes', '2', '--mode', 'lockstep', '--samples', '300',
+                          *(['--busy-poll'] if busy_poll else [])], env=ros_env(domain),
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    figures = json.loads(out.stdout.strip().splitlines()[-1])
+    assert figures['samples'] == 300 and figures['busy_poll'] is busy_poll
+    assert figures['samples_per_s'] > 0 and figures['latency_median_us'] > 0

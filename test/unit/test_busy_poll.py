@@ -3,6 +3,7 @@ import pytest
 
 from lamost_mount.core.config import ConfigError, Scenario
 from lamost_mount.ros import scheduling
+from lamost_mount.tools import graph
 from lamost_mount.tools.graph import GraphRun, default_busy_poll
 from lamost_mount.tools.launch import build_parser, parse_busy_poll
 
@@ -26,8 +27,13 @@ def test_launcher_option_none_processes_and_refusals():
         parse_busy_poll(['none', 'plant'])
 
 
+@pytest.fixture
+def two_cpus(monkeypatch):
+    monkeypatch.setattr(graph, 'usable_cpus', lambda: 2)
+
+
 def test_the_request_reaches_the_process_environment_and_unknown_processes_are_refused(
-        tmp_path):
+        tmp_path, two_cpus):
     sc = Scenario(mode='realtime')
     run = GraphRun(sc, layout='servo', busy_poll=('plant', 'servo'), log_dir=str(tmp_path))
     assert run.scheduling['plant'][scheduling.BUSY_POLL_ENV] == '1'
@@ -40,7 +46,28 @@ def test_the_request_reaches_the_process_environment_and_unknown_processes_are_r
         GraphRun(sc, layout='servo', busy_poll=('observer',), log_dir=str(tmp_path))
 
 
-def test_never_with_sched_fifo(tmp_path):
+def test_more_polling_processes_than_cpus_are_refused(tmp_path, two_cpus):
+    sc = Scenario(mode='lockstep')
+    run = GraphRun(sc, layout='processes', busy_poll=('plant', 'observer'),
+                   log_dir=str(tmp_path))
+    assert run.busy_poll == ('plant', 'observer')
+    with pytest.raises(ValueError, match=r'3 processes \(controller, observer, plant\).*of the 2'):
+        GraphRun(sc, layout='processes', busy_poll=('*',), log_dir=str(tmp_path))
+    with pytest.raises(ValueError, match='at most 2'):
+        GraphRun(sc, layout='processes', busy_poll=('plant', 'observer', 'controller'),
+                 log_dir=str(tmp_path))
+    assert GraphRun(sc, layout='servo', busy_poll=('*',), log_dir=str(tmp_path)).busy_poll \
+        == ('*',)
+
+
+def test_the_default_counts_the_cpus_this_process_may_use():
+    assert graph.usable_cpus() >= 1
+    rt = Scenario(mode='realtime')
+    assert default_busy_poll(rt, 'container') == (
+        ('container',) if graph.usable_cpus() >= 2 else ())
+
+
+def test_never_with_sched_fifo(tmp_path, two_cpus):
     sc = Scenario(mode='realtime')
     fifo = {'*': {scheduling.SCHED_ENV: 'fifo:10'}}
     run = GraphRun(sc, layout='container', scheduling=fifo, log_dir=str(tmp_path))
