@@ -1,5 +1,5 @@
 """Scheduling of a node process: a 1 ns timer slack always; CPU affinity,
-SCHED_FIFO and busy polling on request.
+SCHED_FIFO, busy polling and a CPU wake-up latency on request.
 
 Timer slack (``prctl(PR_SET_TIMERSLACK)``, Linux): the kernel may defer a timed
 wake-up of a normal process by this much to merge it with others (50 us by
@@ -11,23 +11,74 @@ It costs a whole CPU. On the virtual machine of docs/results.md a thread that
 sleeps between samples, even for 0.1 ms, comes back to cold caches and runs the
 same sample's code two to three times slower than one that never sleeps.
 
+CPU wake-up latency (Linux PM QoS, ``/dev/cpu_dma_latency``): while a process
+holds the file open with a value written, no CPU of the machine enters an idle
+state that takes longer than that to leave; 0 keeps idle CPUs polling instead of
+halting. A virtual machine's CPU that halts is descheduled by its host and is
+slow to come back: on the machine of docs/results.md every message between two
+processes then costs a wake-up of ~0.2 ms, and 0 us halves the loop's latency. It
+is a request for the whole machine, held as long as a process that made it
+lives (the kernel takes the smallest one held); writing the file needs root.
+
 The launcher asks for them in the environment (``--sched fifo:PRIO``,
-``--cpus NODE=CPUS``, ``--busy-poll PROCESS``): LAMOST_MOUNT_SCHED (e.g.
-'fifo:10'), LAMOST_MOUNT_CPUS (e.g. '1' or '0,1') and LAMOST_MOUNT_BUSY_POLL
-('1'). :func:`apply` sets them for the process before rclpy starts its threads
-(which then inherit them); what the kernel refused is warned about and the node
-runs on. :data:`APPLIED` is what the node reports on /diagnostics.
+``--cpus NODE=CPUS``, ``--busy-poll PROCESS``, ``--cpu-latency-us N``):
+LAMOST_MOUNT_SCHED (e.g. 'fifo:10'), LAMOST_MOUNT_CPUS (e.g. '1' or '0,1'),
+LAMOST_MOUNT_BUSY_POLL ('1') and LAMOST_MOUNT_CPU_LATENCY_US (e.g. '0').
+:func:`apply` sets them for the process before rclpy starts its threads (which
+then inherit them); what the kernel refused is warned about and the node runs
+on. :data:`APPLIED` is what the node reports on /diagnostics.
 """
 import ctypes
 import os
+import struct
 import sys
 
 SCHED_ENV = 'LAMOST_MOUNT_SCHED'
 CPUS_ENV = 'LAMOST_MOUNT_CPUS'
 BUSY_POLL_ENV = 'LAMOST_MOUNT_BUSY_POLL'
+CPU_LATENCY_ENV = 'LAMOST_MOUNT_CPU_LATENCY_US'
 #: what this process runs with, for /diagnostics
-APPLIED = {'sched': 'other', 'cpus': 'all', 'timer_slack_ns': 'default', 'busy_poll': 'off'}
+APPLIED = {'sched': 'other', 'cpus': 'all', 'timer_slack_ns': 'default', 'busy_poll': 'off',
+           'cpu_latency_us': 'default'}
 PR_SET_TIMERSLACK = 29
+PM_QOS_DEVICE = '/dev/cpu_dma_latency'
+#: the largest wake-up latency one may ask for [us] (the kernel's own bound is 2e9)
+CPU_LATENCY_MAX_US = 1_000_000
+
+
+class CpuLatency:
+    """A CPU wake-up latency request (PM QoS), held until :meth:`release` or the
+    end of the process."""
+
+    def __init__(self, device=PM_QOS_DEVICE):
+        self.device = device
+        self.fd = None
+        self.us = None
+
+    def hold(self, us):
+        """Ask that no CPU take longer than ``us`` microseconds to wake; raises
+        ValueError for a value out of range, OSError when the system refuses."""
+        if isinstance(us, bool) or not isinstance(us, int) or not 0 <= us <= CPU_LATENCY_MAX_US:
+            raise ValueError(f'cpu_latency_us must be an integer in [0, {CPU_LATENCY_MAX_US}], '
+                             f'got {us!r}')
+        self.release()
+        fd = os.open(self.device, os.O_WRONLY | os.O_CLOEXEC)
+        try:
+            os.write(fd, struct.pack('i', us))
+        except OSError:
+            os.close(fd)
+            raise
+        self.fd, self.us = fd, us
+        return self
+
+    def release(self):
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = self.us = None
+
+
+#: this process's own request (a node process holds it as long as it lives)
+_LATENCY = CpuLatency()
 
 
 def _warn(name, msg):
@@ -41,6 +92,7 @@ def apply(name, env=os.environ):
     if busy not in ('', '0', '1'):
         _warn(name, f'{BUSY_POLL_ENV}={busy!r} not understood (0 or 1)')
     APPLIED['busy_poll'] = 'on' if busy == '1' else 'off'
+    _cpu_latency(name, env.get(CPU_LATENCY_ENV, ''))
     cpus = env.get(CPUS_ENV, '')
     if cpus:
         try:
@@ -59,6 +111,33 @@ def apply(name, env=os.environ):
         except (OSError, ValueError) as exc:
             _warn(name, f'scheduling {sched!r} refused ({exc})')
     return APPLIED
+
+
+def parse_cpu_latency(text):
+    """The wake-up latency [us] of ``text`` ('' or 'none': no request -> None);
+    ValueError names the setting and its range."""
+    if text in ('', 'none'):
+        return None
+    try:
+        us = int(text)
+    except ValueError:
+        us = text
+    if isinstance(us, str) or not 0 <= us <= CPU_LATENCY_MAX_US:
+        raise ValueError(f'cpu_latency_us must be an integer in [0, {CPU_LATENCY_MAX_US}] '
+                         f'or none, got {text!r}')
+    return us
+
+
+def _cpu_latency(name, text):
+    try:
+        us = parse_cpu_latency(text)
+        if us is not None:
+            _LATENCY.hold(us)
+            APPLIED['cpu_latency_us'] = str(us)
+    except ValueError as exc:
+        _warn(name, f'{CPU_LATENCY_ENV}: {exc}')
+    except OSError as exc:
+        _warn(name, f'CPU wake-up latency {text} us refused ({PM_QOS_DEVICE}: {exc.strerror})')
 
 
 def _timer_slack(name, ns=1):

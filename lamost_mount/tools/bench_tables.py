@@ -69,21 +69,27 @@ def _timing(part):
              "tick's due time; latency = encoder published -> command at the plant, "
              'median / p99 ms; CPU per sample of each process, µs; busy poll: the '
              'process polls for its messages without sleeping, and its CPU per sample '
-             'is its whole CPU; a lockstep run that busy-polls is compared with the '
-             'empty loop that busy-polls as many processes)', '',
+             'is its whole CPU; CPU latency request: while the run lasts no CPU may take '
+             'longer than 0 µs to wake from idle (the launcher\'s default); a lockstep run '
+             'is compared with the empty loop run the same way)', '',
              '| empty loop | lockstep samples/s | realtime 1 kHz late | '
              'latency median / p99 ms |', '|---|---|---|---|']
-    for procs, poll in ((2, ''), (3, ''), (2, ' busy poll'), (3, ' busy poll')):
-        lo, rt = part['ceiling'].get(f'{procs} lockstep{poll}'), \
-            part['ceiling'].get(f'{procs} realtime{poll}', {})
-        if lo is None:
-            continue
-        name = f'{procs} processes' + (', two busy-polling' if poll else '')
-        lines.append(f"| {name} | {lo.get('samples_per_s', float('nan')):.0f} | "
-                     f"{rt.get('late_pct', float('nan')):.1f} % | "
-                     f"{rt.get('latency_median_us', float('nan')) / 1e3:.2f} / "
-                     f"{rt.get('latency_p99_us', float('nan')) / 1e3:.2f} |")
+    names = {'': '', ' no latency request': ', no CPU latency request',
+             ' busy poll': ', two busy-polling'}
+    for poll, suffix in names.items():
+        for procs in (2, 3):
+            lo, rt = part['ceiling'].get(f'{procs} lockstep{poll}'), \
+                part['ceiling'].get(f'{procs} realtime{poll}', {})
+            if lo is not None:
+                lines.append(_ceiling_row(f'{procs} processes{suffix}', lo, rt))
     return lines + _run_rows(part['rows'])
+
+
+def _ceiling_row(name, lo, rt):
+    return (f"| {name} | {lo.get('samples_per_s', float('nan')):.0f} | "
+            f"{rt.get('late_pct', float('nan')):.1f} % | "
+            f"{rt.get('latency_median_us', float('nan')) / 1e3:.2f} / "
+            f"{rt.get('latency_p99_us', float('nan')) / 1e3:.2f} |")
 
 
 def _external(rows):

@@ -2,17 +2,18 @@
 
 In one run (so the figures compare on one machine state): the empty loops
 (tools/empty_loop.py: the loop's messages over 2 and 3 processes, nothing else)
-in lockstep and realtime, sleeping and with two processes busy-polling; the graph
-in lockstep in every layout, and in the servo and processes layouts with two
-processes busy-polling (samples per second, and as a share of the empty loop with
-as many processes, polling as many); the graph in
-realtime at 1 kHz and 2 kHz per layout, without and with delay compensation - in
-the 'processes' layout with the compensation set to the loop delay measured in
-the run before it; at 1 kHz also the container without busy polling and the servo
-layout with both processes busy-polling. Per run: late and missed commands, the
-tracking error, the loop latency (encoder published -> command received at the
-plant), CPU per sample of each process (a busy-polling process uses its whole CPU)
-and the start-up time (launch -> first sample).
+in lockstep and realtime - with the launcher's default CPU wake-up latency request
+(0 us), without any request, and with two processes busy-polling; the graph in
+lockstep in every layout, in the servo and processes layouts also without the
+latency request and with two processes busy-polling (samples per second, and as a
+share of the empty loop run the same way); the graph in realtime at 1 kHz and
+2 kHz per layout, without and with delay compensation - in the 'processes' layout
+with the compensation set to the loop delay measured in the run before it; at
+1 kHz also the container without busy polling, the servo layout with both
+processes busy-polling and the servo layout without the latency request. Per run:
+late and missed commands, the tracking error, the loop latency (encoder published
+-> command received at the plant), CPU per sample of each process (a busy-polling
+process uses its whole CPU) and the start-up time (launch -> first sample).
 """
 import math
 import os
@@ -20,7 +21,7 @@ import sys
 
 from ..core.config import Scenario
 from .empty_loop import measure
-from .graph import STOP, run_graph
+from .graph import DEFAULT_CPU_LATENCY_US, STOP, run_graph
 
 #: a user's controller written against the topics alone (source tree only)
 EXAMPLE_PID = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
@@ -30,22 +31,27 @@ EXAMPLE_PID = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
 CEILING_OF = {'servo': 2, 'processes': 3, 'container': 2}
 
 
-#: the empty loops measured: (processes, mode, two processes busy-polling)
-EMPTY = [(p, m, b) for b in (False, True) for p in (2, 3) for m in ('lockstep', 'realtime')]
+#: the ways the loops run besides the default: '' (the launcher's default CPU
+#: latency request), 'no latency request', 'busy poll' (two processes, default request)
+VARIANTS = ('', 'no latency request', 'busy poll')
+EMPTY = [(p, m, v) for v in VARIANTS for p in (2, 3) for m in ('lockstep', 'realtime')]
+#: a label's suffix for a run without the CPU latency request
+NO_LATENCY = ', no CPU latency request'
 
 
-def ceiling_key(procs, mode, busy_poll=False):
-    return f'{procs} {mode}' + (' busy poll' if busy_poll else '')
+def ceiling_key(procs, mode, variant=''):
+    return f'{procs} {mode}' + (f' {variant}' if variant else '')
 
 
 def ceilings(samples=5000):
     """{ceiling_key: figures} of the empty loops."""
     out = {}
-    for procs, mode, busy in EMPTY:
-        key = ceiling_key(procs, mode, busy)
+    for procs, mode, variant in EMPTY:
+        key = ceiling_key(procs, mode, variant)
         print(f'  timing: empty loop, {key}', file=sys.stderr, flush=True)
+        latency = None if variant == 'no latency request' else DEFAULT_CPU_LATENCY_US
         out[key] = measure(procs, mode, 1000.0, samples, stop=STOP.is_set,
-                           busy_poll=busy) or {}
+                           busy_poll=variant == 'busy poll', cpu_latency_us=latency) or {}
     return out
 
 
@@ -64,32 +70,38 @@ def row(label, m, ceiling=None):
             'startup_s': m.get('startup_s', math.nan), 'failure': m.get('failure')}
 
 
-#: lockstep runs: (layout, busy-polling processes or None for the default)
-LOCKSTEP = (('processes', None), ('servo', None), ('container', None),
-            ('processes', ('plant', 'observer')), ('servo', ('plant', 'servo')))
+#: lockstep runs: (layout, busy-polling processes or None for the default, with the
+#: default CPU latency request)
+LOCKSTEP = (('processes', None, True), ('servo', None, True), ('container', None, True),
+            ('processes', None, False), ('servo', None, False),
+            ('processes', ('plant', 'observer'), True), ('servo', ('plant', 'servo'), True))
 
 
 def lockstep_rows(duration, ceiling):
     rows = []
-    for layout, busy_poll in LOCKSTEP:
+    for layout, busy_poll, latency in LOCKSTEP:
         label = f'lockstep 1 kHz, {layout}' + (
-            f", busy poll {' + '.join(busy_poll)}" if busy_poll else '')
+            f", busy poll {' + '.join(busy_poll)}" if busy_poll else '') + (
+            '' if latency else NO_LATENCY)
         print(f'  timing: {label}', file=sys.stderr, flush=True)
         m = run_graph(Scenario(duration_s=duration, settle_s=min(2.0, duration / 2)),
-                      progress=False, layout=layout, busy_poll=busy_poll)
+                      progress=False, layout=layout, busy_poll=busy_poll,
+                      cpu_latency_us=DEFAULT_CPU_LATENCY_US if latency else None)
         if m.get('interrupted'):
             break
-        c = ceiling.get(ceiling_key(CEILING_OF[layout], 'lockstep', bool(busy_poll)),
+        variant = 'busy poll' if busy_poll else '' if latency else 'no latency request'
+        c = ceiling.get(ceiling_key(CEILING_OF[layout], 'lockstep', variant),
                         {}).get('samples_per_s')
         rows.append(row(label, m, c))
     return rows
 
 
 #: realtime runs per rate: (layout, busy-polling processes or None for the
-#: launcher's default, the rates it runs at)
-REALTIME = (('container', None, (1000.0, 2000.0)), ('container', (), (1000.0,)),
-            ('servo', None, (1000.0, 2000.0)), ('servo', ('plant', 'servo'), (1000.0,)),
-            ('processes', None, (1000.0, 2000.0)))
+#: launcher's default, the rates it runs at, with the default CPU latency request)
+REALTIME = (('container', None, (1000.0, 2000.0), True), ('container', (), (1000.0,), True),
+            ('servo', None, (1000.0, 2000.0), True),
+            ('servo', ('plant', 'servo'), (1000.0,), True), ('servo', None, (1000.0,), False),
+            ('processes', None, (1000.0, 2000.0), True))
 
 
 def _polling(m):
@@ -101,9 +113,10 @@ def _polling(m):
 def realtime_rows(duration):
     rows = []
     for rate in (1000.0, 2000.0):
-        for layout, busy_poll, rates in REALTIME:
+        for layout, busy_poll, rates, latency in REALTIME:
             if rate not in rates:
                 continue
+            latency_us = DEFAULT_CPU_LATENCY_US if latency else None
             base = Scenario(mode='realtime', rate_hz=rate, duration_s=duration,
                             settle_s=min(2.0, duration / 2))
             for comp in (0, 1):
@@ -112,10 +125,11 @@ def realtime_rows(duration):
                 label = f'realtime {rate / 1000:g} kHz, {layout}'
                 comp_label = f', compensation {comp}' if comp else ''
                 print(f'  timing: {label}{comp_label}', file=sys.stderr, flush=True)
-                m = run_graph(sc, progress=False, layout=layout, busy_poll=busy_poll)
+                m = run_graph(sc, progress=False, layout=layout, busy_poll=busy_poll,
+                              cpu_latency_us=latency_us)
                 if STOP.is_set():
                     return rows
-                label += _polling(m) + comp_label
+                label += _polling(m) + ('' if latency else NO_LATENCY) + comp_label
                 rows.append(row(label, m))
                 if not comp and layout == 'processes' and rate == 1000.0:
                     rows += measured_compensation(base, m, layout, label)

@@ -30,6 +30,7 @@ from ..ros import wire
 from ..ros.diagnostics import percentiles
 from ..ros.qos import LOCKSTEP_QOS, PUB_QOS
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
+from ..ros.scheduling import CpuLatency
 
 TOPIC = {'head': '/empty/a', 'mid': '/empty/b', 'tail': '/empty/c'}     # what each publishes
 LISTENS = {'head': '/empty/c', 'mid': '/empty/a', 'tail': '/empty/b'}
@@ -127,9 +128,29 @@ def run_roles(roles, mode, rate, samples, limit_s=120.0, busy_poll=False):
 
 
 def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False,
-            busy_poll=False):
-    """Run the loop over 2 or 3 processes (``busy_poll``: those of POLLING poll); the
-    head's figures (None if it failed or ``stop()`` said so)."""
+            busy_poll=False, cpu_latency_us=None):
+    """Run the loop over 2 or 3 processes (``busy_poll``: those of POLLING poll;
+    ``cpu_latency_us``: the CPU wake-up latency held meanwhile, ros/scheduling.py);
+    the head's figures (None if it failed or ``stop()`` said so)."""
+    latency, note = CpuLatency(), 'none'
+    if cpu_latency_us is not None:
+        try:
+            latency.hold(cpu_latency_us)
+            note = str(cpu_latency_us)
+        except OSError as exc:
+            note = 'refused'
+            print(f'empty loop: CPU wake-up latency {cpu_latency_us} us refused '
+                  f'({exc.strerror}): measured without it', file=sys.stderr)
+    try:
+        out = _measure(processes, mode, rate, samples, stop, busy_poll)
+    finally:
+        latency.release()
+    if out is not None:
+        out['cpu_latency_us'] = note
+    return out
+
+
+def _measure(processes, mode, rate, samples, stop, busy_poll):
     env = dict(os.environ, **{PARENT_ENV: str(os.getpid())})
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if 'ROS_DOMAIN_ID' not in os.environ:
@@ -165,13 +186,16 @@ def main(argv=None):
     ap.add_argument('--samples', type=int, default=5000)
     ap.add_argument('--busy-poll', action='store_true',
                     help="the head's and the mid's processes poll without sleeping")
+    ap.add_argument('--cpu-latency-us', type=int, metavar='US',
+                    help='hold this CPU wake-up latency while the loop runs (as the '
+                         "launcher's --cpu-latency-us; default: no request)")
     args = ap.parse_args(argv)
     if args.roles:
         print(json.dumps(run_roles(args.roles.split(','), args.mode, args.rate, args.samples,
                                    busy_poll=args.busy_poll)), flush=True)
         return 0
     print(json.dumps(measure(args.processes, args.mode, args.rate, args.samples,
-                             busy_poll=args.busy_poll)))
+                             busy_poll=args.busy_poll, cpu_latency_us=args.cpu_latency_us)))
     return 0
 
 

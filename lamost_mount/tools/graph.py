@@ -28,7 +28,8 @@ from ..core.config import to_param_file
 from ..core.loop.warm import warm_in_subprocess
 from ..ros.recorder_node import RecorderNode
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
-from ..ros.scheduling import BUSY_POLL_ENV, SCHED_ENV
+from ..ros.scheduling import (BUSY_POLL_ENV, CPU_LATENCY_ENV, SCHED_ENV, CpuLatency,
+                               parse_cpu_latency)
 from .graph_report import report
 from .interruptions import OUTPUT_OF, Interruption
 
@@ -36,6 +37,8 @@ NODES = ('plant', 'observer', 'controller')
 DISCOVERY_TIMEOUT_S = 30.0
 MAX_RESTARTS = 5
 POLL_S = 0.05
+#: the CPU wake-up latency a run asks for by default [us] (--cpu-latency-us)
+DEFAULT_CPU_LATENCY_US = 0
 BATCH_S = 0.05          # the recorder takes what came every BATCH_S
 #: set by SIGINT / SIGTERM (stop_on_signals): the run in progress ends cleanly
 STOP = threading.Event()
@@ -256,7 +259,8 @@ class GraphRun:
     def __init__(self, sc, domain_id=None, progress=True, timeout_s=None, log_dir=None,
                  layout=None, container=False, record=None, plot=None, faults=(),
                  respawn=True, monitor=None, node_prefix=None, scheduling=None,
-                 external=None, reference_obj=None, busy_poll=None):
+                 external=None, reference_obj=None, busy_poll=None,
+                 cpu_latency_us=DEFAULT_CPU_LATENCY_US):
         self.layout = 'container' if container else (
             layout or default_layout(sc, faults, external))
         if self.layout not in LAYOUTS:
@@ -273,6 +277,9 @@ class GraphRun:
         # {process or '*': {env var: value}}
         self.scheduling = {k: dict(v) for k, v in (scheduling or {}).items()}
         self._busy_poll(sc, busy_poll)
+        self.cpu_latency_us = parse_cpu_latency('none' if cpu_latency_us is None
+                                                else str(cpu_latency_us))
+        self.cpu_latency = CpuLatency()
         self.respawn = respawn and self.layout != 'container'
         self.node_prefix = node_prefix
         self.domain = pick_domain_id(domain_id)
@@ -338,8 +345,26 @@ class GraphRun:
             fh.write(to_param_file(sc, with_comments=False))
         return path
 
+    def _hold_cpu_latency(self):
+        """The run's CPU wake-up latency request (ros/scheduling.py), held by the
+        launcher until stop() and by each node process it starts; refused: a warning,
+        and the run goes on without it."""
+        if self.cpu_latency_us is None:
+            self.marks['cpu_latency_us'] = 'none'
+            return
+        try:
+            self.cpu_latency.hold(self.cpu_latency_us)
+        except OSError as exc:
+            self.marks['cpu_latency_us'] = f'refused ({exc.strerror})'
+            print(f'lamost_mount: warning: CPU wake-up latency {self.cpu_latency_us} us '
+                  f'refused ({exc.strerror}): running on without it', file=sys.stderr)
+            return
+        self.marks['cpu_latency_us'] = str(self.cpu_latency_us)
+        self.scheduling.setdefault('*', {})[CPU_LATENCY_ENV] = str(self.cpu_latency_us)
+
     def start(self):
         """Processes up, the graph discovered (raises on a timeout or a death)."""
+        self._hold_cpu_latency()
         env = self._environment()
         params = self._params_file()
         warm_in_subprocess(env)          # no node compiles while the graph waits
@@ -525,6 +550,7 @@ class GraphRun:
         """Stop the nodes (whatever happened); their CPU time and exit codes."""
         self.cpu = self.graph.cpu_seconds() if self.graph is not None else {}
         self.exit_codes = self.graph.stop() if self.graph is not None else {}
+        self.cpu_latency.release()
         self.marks['wall_time_s'] = self.wall() if self.graph is not None else 0.0
         if self.progress:
             print(file=sys.stderr)

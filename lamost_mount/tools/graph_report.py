@@ -105,7 +105,8 @@ def _counters(status):
         'rejected_future')
     out['scheduling'] = {node: {'sched': st.get('sched', 'other'), 'cpus': st.get('cpus', 'all'),
                                 'timer_slack_ns': st.get('timer_slack_ns', 'default'),
-                                'busy_poll': st.get('busy_poll', 'off')}
+                                'busy_poll': st.get('busy_poll', 'off'),
+                                'cpu_latency_us': st.get('cpu_latency_us', 'default')}
                          for node, st in status.items()}
     out['hop_latency_us'] = {
         hop: {q: float(status[node][f'hop_{hop}_{q}_us']) for q in ('median', 'p99', 'max')
@@ -121,7 +122,7 @@ def _run_fields(run, status):
         'discovery_s': run.marks.get('discovery_s', float('nan')),
         'domain_id': run.domain, 'exit_codes': run.exit_codes,
         'interrupted': run.interrupted, 'delay_compensation': sc.delay_compensation,
-        'layout': run.layout,
+        'layout': run.layout, 'cpu_latency_us': run.marks.get('cpu_latency_us', 'none'),
         'cpu_percent': {n: 100.0 * c / wall for n, c in run.cpu.items()} if wall else {},
         'cpu_per_sample_us': _cpu_per_sample(run),
         'startup_s': run.marks.get('first_sample_s', float('nan')),

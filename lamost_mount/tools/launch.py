@@ -13,8 +13,9 @@ import sys
 
 from ..core.config import ConfigError
 from .cli import references, scenario_from_args, scenario_parser, star_run, write_json
-from ..ros.scheduling import CPUS_ENV, SCHED_ENV
-from .graph import LAYOUTS, NODES, STOP, pick_domain_id, run_graph, stop_on_signals
+from ..ros.scheduling import CPUS_ENV, SCHED_ENV, parse_cpu_latency
+from .graph import (DEFAULT_CPU_LATENCY_US, LAYOUTS, NODES, STOP, pick_domain_id, run_graph,
+                    stop_on_signals)
 
 
 def format_graph_summary(m):
@@ -81,6 +82,11 @@ def build_parser():
                          "sleeping, at the cost of a whole CPU; 'none' for no process. "
                          "Default: the container in realtime on a machine with 2 or more "
                          "CPUs, else none; repeatable")
+    ap.add_argument('--cpu-latency-us', default=str(DEFAULT_CPU_LATENCY_US), metavar='US',
+                    help='while the run lasts, ask that no CPU take longer than US '
+                         'microseconds to wake from idle (/dev/cpu_dma_latency, needs root; '
+                         "warned and ignored where refused); 'none' for no request. "
+                         f'Default: {DEFAULT_CPU_LATENCY_US} (idle CPUs poll)')
     ap.add_argument('--foxglove', nargs='?', type=int, const=8765, metavar='PORT',
                     help='serve every topic live to Foxglove Studio on ws://127.0.0.1:PORT '
                          '(default 8765; lamost-mount-foxglove beside the graph)')
@@ -169,7 +175,8 @@ def launch(args):
         scheduling = parse_scheduling(args)
         external = parse_external(args.external)
         busy_poll = parse_busy_poll(args.busy_poll)
-    except ConfigError as exc:
+        cpu_latency = parse_cpu_latency(args.cpu_latency_us)
+    except (ConfigError, ValueError) as exc:
         print(f'lamost-mount-launch: {exc}', file=sys.stderr)
         return 2
     stop_on_signals()
@@ -187,7 +194,8 @@ def launch(args):
                           container=args.container,
                           record=record_path(args.record, ref, refs), plot=args.plot,
                           faults=faults, respawn=not args.no_respawn, scheduling=scheduling,
-                          external=external, reference_obj=track, busy_poll=busy_poll)
+                          external=external, reference_obj=track, busy_poll=busy_poll,
+                          cpu_latency_us=cpu_latency)
         except ValueError as exc:            # a fault for a process this layout lacks
             print(f'lamost-mount-launch: {exc}', file=sys.stderr)
             return 2

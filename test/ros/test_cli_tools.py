@@ -3,6 +3,7 @@
 run as subprocesses with the environment of the node tests."""
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -12,6 +13,7 @@ import yaml
 from conftest import Probe, fresh_domain, ros_env
 from lamost_mount.core.config import Scenario
 from lamost_mount.ros.messages import TOPICS
+from lamost_mount.ros.scheduling import PM_QOS_DEVICE
 from test_graph import assert_no_node_left, start_graph
 
 NODES = ('plant', 'observer', 'controller')
@@ -198,11 +200,15 @@ def test_yaml_of_a_nested_message_is_what_ros2_topic_echo_prints():
 @pytest.mark.parametrize('busy_poll', [False, True])
 def test_empty_loop_runs_its_samples_over_two_processes(domain, busy_poll):
     """The machine's ceiling of the timing benchmark (tools/empty_loop.py)."""
+    latency = ['--cpu-latency-us', '0'] if busy_poll else []
     out = subprocess.run([sys.executable, '-m', 'lamost_mount.tools.empty_loop',
                           '--processes', '2', '--mode', 'lockstep', '--samples', '300',
-                          *(['--busy-poll'] if busy_poll else [])], env=ros_env(domain),
-                         capture_output=True, text=True, timeout=120)
+                          *(['--busy-poll'] if busy_poll else []), *latency],
+                         env=ros_env(domain), capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     figures = json.loads(out.stdout.strip().splitlines()[-1])
     assert figures['samples'] == 300 and figures['busy_poll'] is busy_poll
+    granted = os.access(PM_QOS_DEVICE, os.W_OK)
+    assert figures['cpu_latency_us'] == ('none' if not busy_poll else
+                                         '0' if granted else 'refused')
     assert figures['samples_per_s'] > 0 and figures['latency_median_us'] > 0

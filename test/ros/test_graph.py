@@ -317,17 +317,22 @@ def test_scheduling_is_applied_and_reported(domain):
     """--sched / --cpus / --busy-poll reach the node processes, which report what they
     run with (a refusal would be warned about and reported as 'other' / 'all'); a
     busy-polling observer still reproduces the offline run."""
-    from lamost_mount.ros.scheduling import CPUS_ENV, SCHED_ENV
+    from lamost_mount.ros.scheduling import CPUS_ENV, PM_QOS_DEVICE, SCHED_ENV
     sc = Scenario(duration_s=1.0, settle_s=0.5)
     m = run_graph(sc, domain_id=domain, progress=False, scheduling={
         'plant': {SCHED_ENV: 'fifo:5', CPUS_ENV: '0'}}, busy_poll=('observer',))
     assert 'failure' not in m, (m.get('failure'), m.get('logs'))
     granted = os.geteuid() == 0
+    # the run's default CPU wake-up latency request, where the system grants it
+    latency = '0' if os.access(PM_QOS_DEVICE, os.W_OK) else 'default'
+    assert m['cpu_latency_us'] == '0' if latency == '0' else \
+        m['cpu_latency_us'].startswith('refused')
     assert m['scheduling']['plant'] == {'sched': 'fifo:5' if granted else 'other',
                                         'cpus': '0', 'timer_slack_ns': '1',
-                                        'busy_poll': 'off'}
+                                        'busy_poll': 'off', 'cpu_latency_us': latency}
     assert m['scheduling']['observer'] == {'sched': 'other', 'cpus': 'all',
-                                           'timer_slack_ns': '1', 'busy_poll': 'on'}
+                                           'timer_slack_ns': '1', 'busy_poll': 'on',
+                                           'cpu_latency_us': latency}
     off, _ = simulate(sc)
     assert m['position_error_rms_arcsec'] == off['position_error_rms_arcsec']
     assert_no_node_left(domain)
