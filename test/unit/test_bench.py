@@ -72,3 +72,27 @@ def test_view_part_medians_ratios_and_layout_topics():
     assert f'| {every} | 900, 700, 800 | 800 | 0.800 | 3 |' in text
     assert f'| {layout} | failed, 500, 700 | 600 | 0.600 | 2 |' in text
     assert f'| {none} | 1000, 600, 1200 | 1000 | 1.000 | – |' in text
+
+
+def test_the_timing_table_shows_each_empty_loop_and_the_share_of_the_matching_one():
+    from lamost_mount.tools import bench_tables, bench_timing
+    ceiling = {bench_timing.ceiling_key(p, m, v): {'samples_per_s': 1000.0 * p,
+                                                   'late_pct': 1.5, 'latency_median_us': 300.0,
+                                                   'latency_p99_us': 900.0}
+               for p, m, v in bench_timing.EMPTY}
+    metrics = {'sim_time_s': 10.0, 'rate_hz': 1000.0, 'achieved_rate_hz': 1000.0,
+               'late_commands': 10, 'missed_commands': 0, 'position_error_rms_arcsec': 0.01,
+               'loop_latency_median_us': 400.0, 'loop_latency_p99_us': 800.0,
+               'cpu_per_sample_us': {'plant': 300.0}, 'startup_s': 2.0}
+    variant_of = {'': '', bench_timing.NO_LATENCY: ' no latency request'}
+    rows = [bench_timing.row(f'lockstep 1 kHz, servo{suffix}', metrics,
+                             ceiling[f'2 lockstep{v}']['samples_per_s'])
+            for suffix, v in variant_of.items()]
+    lines = bench_tables._timing({'ceiling': ceiling, 'rows': rows})
+    text = '\n'.join(lines)
+    for name in ('| 2 processes |', '| 3 processes, no CPU latency request |',
+                 '| 2 processes, two busy-polling |'):
+        assert name in text
+    assert '| 3 processes | 3000 | 1.5 % | 0.30 / 0.90 |' in text
+    assert '| lockstep 1 kHz, servo | 1000 | 0.50 | 0.1 % |' in text
+    assert '| lockstep 1 kHz, servo, no CPU latency request | 1000 | 0.50 |' in text
