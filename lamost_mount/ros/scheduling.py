@@ -20,7 +20,8 @@ processes then costs a wake-up of ~0.2 ms, and 0 us halves the loop's latency. I
 is a request for the whole machine, held as long as a process that made it
 lives (the kernel takes the smallest one held); writing the file needs root.
 
-The launcher asks for them in the environment (``--sched fifo:PRIO``,
+The launcher asks for them in the environment (``--sched fifo:PRIO``; by default
+SCHED_FIFO at priority 10 in realtime where it is permitted, tools/graph.py,
 ``--cpus NODE=CPUS``, ``--busy-poll PROCESS``, ``--cpu-latency-us N``):
 LAMOST_MOUNT_SCHED (e.g. 'fifo:10'), LAMOST_MOUNT_CPUS (e.g. '1' or '0,1'),
 LAMOST_MOUNT_BUSY_POLL ('1') and LAMOST_MOUNT_CPU_LATENCY_US (e.g. '0').
@@ -126,6 +127,27 @@ def parse_cpu_latency(text):
         raise ValueError(f'cpu_latency_us must be an integer in [0, {CPU_LATENCY_MAX_US}] '
                          f'or none, got {text!r}')
     return us
+
+
+#: the SCHED_FIFO priorities one may ask for (Linux: 1 lowest, 99 highest)
+FIFO_PRIORITIES = (1, 99)
+
+
+def parse_sched(text):
+    """'auto', 'none' or 'fifo:PRIO' (PRIO in FIFO_PRIORITIES; 'fifo' alone: 10) of
+    ``text``; ValueError names the setting and its range."""
+    if text in ('auto', 'none'):
+        return text
+    policy, sep, prio = text.partition(':')
+    lo, hi = FIFO_PRIORITIES
+    try:
+        value = int(prio) if sep else 10
+    except ValueError:
+        value = None
+    if policy != 'fifo' or value is None or not lo <= value <= hi:
+        raise ValueError(f'sched must be auto, none or fifo:PRIO with PRIO an integer in '
+                         f'[{lo}, {hi}], got {text!r}')
+    return f'fifo:{value}'
 
 
 def _cpu_latency(name, text):

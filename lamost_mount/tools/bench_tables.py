@@ -70,7 +70,9 @@ def _timing(part):
              'median / p99 ms; CPU per sample of each process, µs; busy poll: the '
              'process polls for its messages without sleeping, and its CPU per sample '
              'is its whole CPU; CPU latency request: while the run lasts no CPU may take '
-             'longer than 0 µs to wake from idle (the launcher\'s default); a lockstep run '
+             'longer than 0 µs to wake from idle (the launcher\'s default); SCHED_FIFO: the '
+             'node processes run with real-time priority 10 (the launcher\'s default in '
+             'realtime where permitted, but for the container); a lockstep run '
              'is compared with the empty loop run the same way)', '',
              '| empty loop | lockstep samples/s | realtime 1 kHz late | '
              'latency median / p99 ms |', '|---|---|---|---|']

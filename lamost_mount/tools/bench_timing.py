@@ -7,10 +7,12 @@ in lockstep and realtime - with the launcher's default CPU wake-up latency reque
 lockstep in every layout, in the servo and processes layouts also without the
 latency request and with two processes busy-polling (samples per second, and as a
 share of the empty loop run the same way); the graph in realtime at 1 kHz and
-2 kHz per layout, without and with delay compensation - in the 'processes' layout
-with the compensation set to the loop delay measured in the run before it; at
-1 kHz also the container without busy polling, the servo layout with both
-processes busy-polling and the servo layout without the latency request. Per run:
+2 kHz per layout with the launcher's default scheduling (SCHED_FIFO where
+permitted, the container busy-polling instead), without and with delay
+compensation - in the 'processes' layout also with the compensation set to the
+loop delay measured in the run before it; at 1 kHz also the container without busy
+polling, the servo and processes layouts without SCHED_FIFO and the servo layout
+without the latency request. Per run:
 late and missed commands, the tracking error, the loop latency (encoder published
 -> command received at the plant), CPU per sample of each process (a busy-polling
 process uses its whole CPU) and the start-up time (launch -> first sample).
@@ -97,23 +99,30 @@ def lockstep_rows(duration, ceiling):
 
 
 #: realtime runs per rate: (layout, busy-polling processes or None for the
-#: launcher's default, the rates it runs at, with the default CPU latency request)
-REALTIME = (('container', None, (1000.0, 2000.0), True), ('container', (), (1000.0,), True),
-            ('servo', None, (1000.0, 2000.0), True),
-            ('servo', ('plant', 'servo'), (1000.0,), True), ('servo', None, (1000.0,), False),
-            ('processes', None, (1000.0, 2000.0), True))
+#: launcher's default, the rates it runs at, with the default CPU latency request,
+#: the --sched of the run: 'auto' is the launcher's default, SCHED_FIFO where permitted
+#: for every process but the busy-polling container)
+REALTIME = (('container', None, (1000.0, 2000.0), True, 'auto'),
+            ('container', (), (1000.0,), True, 'auto'),
+            ('servo', None, (1000.0, 2000.0), True, 'auto'),
+            ('servo', None, (1000.0,), True, 'none'), ('servo', None, (1000.0,), False, 'auto'),
+            ('processes', None, (1000.0, 2000.0), True, 'auto'),
+            ('processes', None, (1000.0,), True, 'none'))
 
 
 def _polling(m):
-    """', busy poll' if a node process of the run busy-polled."""
-    on = any(st.get('busy_poll') == 'on' for st in m.get('scheduling', {}).values())
-    return ', busy poll' if on else ''
+    """', busy poll' if a node process of the run busy-polled, ', SCHED_FIFO' if one
+    ran with it."""
+    states = m.get('scheduling', {}).values()
+    return (', busy poll' if any(st.get('busy_poll') == 'on' for st in states) else '') + (
+        ', SCHED_FIFO' if any(str(st.get('sched', '')).startswith('fifo') for st in states)
+        else '')
 
 
 def realtime_rows(duration):
     rows = []
     for rate in (1000.0, 2000.0):
-        for layout, busy_poll, rates, latency in REALTIME:
+        for layout, busy_poll, rates, latency, sched in REALTIME:
             if rate not in rates:
                 continue
             latency_us = DEFAULT_CPU_LATENCY_US if latency else None
@@ -124,19 +133,20 @@ def realtime_rows(duration):
                                   delay_compensation_steps=comp) if comp else base
                 label = f'realtime {rate / 1000:g} kHz, {layout}'
                 comp_label = f', compensation {comp}' if comp else ''
-                print(f'  timing: {label}{comp_label}', file=sys.stderr, flush=True)
+                print(f'  timing: {label}{comp_label} (sched {sched})', file=sys.stderr,
+                      flush=True)
                 m = run_graph(sc, progress=False, layout=layout, busy_poll=busy_poll,
-                              cpu_latency_us=latency_us)
+                              cpu_latency_us=latency_us, sched=sched)
                 if STOP.is_set():
                     return rows
                 label += _polling(m) + ('' if latency else NO_LATENCY) + comp_label
                 rows.append(row(label, m))
                 if not comp and layout == 'processes' and rate == 1000.0:
-                    rows += measured_compensation(base, m, layout, label)
+                    rows += measured_compensation(base, m, layout, label, sched)
     return rows
 
 
-def measured_compensation(base, m, layout, label):
+def measured_compensation(base, m, layout, label, sched='auto'):
     """A run with the compensation set to the loop delay the run before measured."""
     lat = m.get('loop_latency_median_us', math.nan)
     if not math.isfinite(lat):
@@ -147,7 +157,7 @@ def measured_compensation(base, m, layout, label):
     sc = base.replace(delay_compensation=True, delay_compensation_steps=steps)
     print(f'  timing: {label}, compensation {steps} (measured)', file=sys.stderr, flush=True)
     return [row(f'{label}, compensation {steps} (measured)',
-                run_graph(sc, progress=False, layout=layout))]
+                run_graph(sc, progress=False, layout=layout, sched=sched))]
 
 
 def timing(duration):
@@ -174,5 +184,5 @@ def external_rows(duration):
                       external={'controller': [sys.executable, EXAMPLE_PID]})
         if STOP.is_set():
             break
-        rows.append(row(label, m))
+        rows.append(row(label + _polling(m), m))
     return rows

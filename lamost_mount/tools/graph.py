@@ -29,7 +29,7 @@ from ..core.loop.warm import warm_in_subprocess
 from ..ros.recorder_node import RecorderNode
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
 from ..ros.scheduling import (BUSY_POLL_ENV, CPU_LATENCY_ENV, SCHED_ENV, CpuLatency,
-                               parse_cpu_latency)
+                               parse_cpu_latency, parse_sched)
 from .graph_report import report
 from .interruptions import OUTPUT_OF, Interruption
 
@@ -39,6 +39,8 @@ MAX_RESTARTS = 5
 POLL_S = 0.05
 #: the CPU wake-up latency a run asks for by default [us] (--cpu-latency-us)
 DEFAULT_CPU_LATENCY_US = 0
+#: the node processes' scheduling a realtime run asks for by default (--sched auto)
+DEFAULT_FIFO = 'fifo:10'
 BATCH_S = 0.05          # the recorder takes what came every BATCH_S
 #: set by SIGINT / SIGTERM (stop_on_signals): the run in progress ends cleanly
 STOP = threading.Event()
@@ -72,13 +74,44 @@ LAYOUTS = {'processes': NODES, 'servo': ('plant', 'servo'), 'container': ('conta
 COMPOSED = {'servo': ('observer', 'controller'), 'container': ()}
 
 
-def default_layout(sc, faults=(), external=None):
-    """Three processes in lockstep; in realtime the container (the one layout that
-    holds 1 kHz on a two-core machine: docs/results.md) unless a fault or a user's node
-    needs a node in a process of its own (then three processes)."""
+def default_layout(sc, faults=(), external=None, fifo=None):
+    """Three processes in lockstep; in realtime the servo layout where its processes
+    get SCHED_FIFO (``fifo``; None: where this process may grant it), else the
+    busy-polling container (the layouts that hold 1 kHz on a two-core machine:
+    docs/results.md) - unless a fault or a user's node needs a node in a process of
+    its own (then three processes)."""
     if sc.mode != 'realtime' or faults or external:
         return 'processes'
-    return 'container'
+    return 'servo' if (fifo_permitted() if fifo is None else fifo) else 'container'
+
+
+_FIFO_PERMITTED = []
+
+
+def fifo_permitted():
+    """Whether a thread of this process may take SCHED_FIFO (root, or an RLIMIT_RTPRIO
+    that allows it), tried once on a short-lived thread of its own so that nothing
+    else changes; the node processes it starts inherit the same rights."""
+    if not _FIFO_PERMITTED:
+        def probe():
+            try:                    # pid 0: the calling thread only (Linux)
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+                _FIFO_PERMITTED.append(True)
+            except (AttributeError, OSError):
+                _FIFO_PERMITTED.append(False)
+        t = threading.Thread(target=probe, name='fifo-probe')
+        t.start()
+        t.join()
+    return _FIFO_PERMITTED[0]
+
+
+def default_sched(sc, layout):
+    """The SCHED_FIFO request of ``--sched auto``: DEFAULT_FIFO in realtime where it
+    is permitted, except for the container (it busy-polls instead: docs/results.md);
+    None otherwise (lockstep waits on its messages, a deadline never passes)."""
+    if sc.mode == 'realtime' and layout != 'container' and fifo_permitted():
+        return DEFAULT_FIFO
+    return None
 
 
 def usable_cpus():
@@ -260,9 +293,11 @@ class GraphRun:
                  layout=None, container=False, record=None, plot=None, faults=(),
                  respawn=True, monitor=None, node_prefix=None, scheduling=None,
                  external=None, reference_obj=None, busy_poll=None,
-                 cpu_latency_us=DEFAULT_CPU_LATENCY_US):
+                 cpu_latency_us=DEFAULT_CPU_LATENCY_US, sched='auto'):
+        sched = parse_sched('none' if sched is None else sched)
+        fifo = fifo_permitted() if sched == 'auto' else sched != 'none'
         self.layout = 'container' if container else (
-            layout or default_layout(sc, faults, external))
+            layout or default_layout(sc, faults, external, fifo=fifo))
         if self.layout not in LAYOUTS:
             raise ValueError(f'layout must be one of {", ".join(LAYOUTS)}, got {layout!r}')
         self.external = dict(external or {})     # {node: argv}: the user's own nodes
@@ -276,6 +311,7 @@ class GraphRun:
         self.record, self.plot, self.monitor = record, plot, monitor
         # {process or '*': {env var: value}}
         self.scheduling = {k: dict(v) for k, v in (scheduling or {}).items()}
+        self._sched(sc, sched, busy_poll)
         self._busy_poll(sc, busy_poll)
         self.cpu_latency_us = parse_cpu_latency('none' if cpu_latency_us is None
                                                 else str(cpu_latency_us))
@@ -296,6 +332,23 @@ class GraphRun:
         self.interrupted = False
         self.graph = self.recording = None
         self.marks = {}                  # wall-clock marks (s since the start)
+
+    def _sched(self, sc, sched, busy_poll):
+        """SCHED_FIFO for the node processes: 'fifo:PRIO' for all of them, 'none' for
+        none, 'auto' (unless ``scheduling`` asks already) default_sched for every
+        process not asked to busy-poll."""
+        if sched == 'none':
+            return
+        if sched != 'auto':
+            self.scheduling.setdefault('*', {})[SCHED_ENV] = sched
+            return
+        fifo = default_sched(sc, self.layout)
+        polling = set(busy_poll or ())
+        if not fifo or '*' in polling or any(SCHED_ENV in v for v in self.scheduling.values()):
+            return
+        for name in self.processes:
+            if name not in polling:
+                self.scheduling.setdefault(name, {})[SCHED_ENV] = fifo
 
     def _busy_poll(self, sc, busy_poll):
         """Ask the processes of ``busy_poll`` (None: the default) to busy-poll; never one

@@ -13,7 +13,7 @@ import sys
 
 from ..core.config import ConfigError
 from .cli import references, scenario_from_args, scenario_parser, star_run, write_json
-from ..ros.scheduling import CPUS_ENV, SCHED_ENV, parse_cpu_latency
+from ..ros.scheduling import CPUS_ENV, parse_cpu_latency, parse_sched
 from .graph import (DEFAULT_CPU_LATENCY_US, LAYOUTS, NODES, STOP, pick_domain_id, run_graph,
                     stop_on_signals)
 
@@ -66,14 +66,18 @@ def build_parser():
     ap.add_argument('--layout', choices=tuple(LAYOUTS),
                     help="processes: one per node (default in lockstep, or with --fault / "
                          "--external); servo: the plant beside observer + controller in one "
-                         "process; container: all three in one (default in realtime)")
+                         "process (default in realtime where SCHED_FIFO is permitted); "
+                         "container: all three in one (default in realtime otherwise)")
     ap.add_argument('--container', action='store_true', help='the same as --layout container')
     ap.add_argument('--external', action='append', default=[], metavar='NODE=COMMAND',
                     help='run your own node instead of NODE (observer or controller): '
                          'COMMAND is split as a shell splits words and gets --ros-args '
                          '--params-file FILE; repeatable')
-    ap.add_argument('--sched', metavar='fifo[:PRIO]',
-                    help='run the nodes with SCHED_FIFO (warned and ignored where refused)')
+    ap.add_argument('--sched', default='auto', metavar='auto|none|fifo:PRIO',
+                    help='SCHED_FIFO for the node processes (PRIO 1-99; warned and ignored '
+                         "where refused); 'none' for none. Default auto: fifo:10 in "
+                         'realtime where it is permitted, for every process but the '
+                         'busy-polling container and those asked to busy-poll')
     ap.add_argument('--cpus', action='append', default=[], metavar='PROCESS=CPUS',
                     help="pin a process (plant, servo, observer, controller, container, or "
                          "'*') to CPUs, e.g. plant=0 servo=1; repeatable")
@@ -96,8 +100,6 @@ def build_parser():
 def parse_scheduling(args):
     """{process or '*': {environment}} for the node processes (ros/scheduling.py)."""
     out = {}
-    if args.sched:
-        out['*'] = {SCHED_ENV: args.sched}
     for item in args.cpus:
         name, sep, cpus = item.partition('=')
         if not sep or not cpus.replace(',', '').isdigit():
@@ -176,6 +178,7 @@ def launch(args):
         external = parse_external(args.external)
         busy_poll = parse_busy_poll(args.busy_poll)
         cpu_latency = parse_cpu_latency(args.cpu_latency_us)
+        sched = parse_sched(args.sched)
     except (ConfigError, ValueError) as exc:
         print(f'lamost-mount-launch: {exc}', file=sys.stderr)
         return 2
@@ -195,7 +198,7 @@ def launch(args):
                           record=record_path(args.record, ref, refs), plot=args.plot,
                           faults=faults, respawn=not args.no_respawn, scheduling=scheduling,
                           external=external, reference_obj=track, busy_poll=busy_poll,
-                          cpu_latency_us=cpu_latency)
+                          cpu_latency_us=cpu_latency, sched=sched)
         except ValueError as exc:            # a fault for a process this layout lacks
             print(f'lamost-mount-launch: {exc}', file=sys.stderr)
             return 2

@@ -1,0 +1,102 @@
+"""The default scheduling of a run: SCHED_FIFO in realtime where it is permitted
+(and the layout it picks), the launcher's --sched and its refusals."""
+import pytest
+
+from lamost_mount.core.config import Scenario
+from lamost_mount.ros import scheduling
+from lamost_mount.ros.scheduling import SCHED_ENV, parse_sched
+from lamost_mount.tools import graph
+from lamost_mount.tools.graph import GraphRun, default_layout, default_sched
+from lamost_mount.tools.launch import build_parser
+
+RT, LS = Scenario(mode='realtime'), Scenario(mode='lockstep')
+
+
+@pytest.fixture(params=[True, False], ids=['fifo-permitted', 'fifo-refused'])
+def permitted(request, monkeypatch):
+    monkeypatch.setattr(graph, 'fifo_permitted', lambda: request.param)
+    monkeypatch.setattr(graph, 'usable_cpus', lambda: 2)
+    return request.param
+
+
+def test_the_default_layout_follows_the_right_to_sched_fifo(permitted):
+    assert default_layout(RT) == ('servo' if permitted else 'container')
+    assert default_layout(RT, fifo=False) == 'container'
+    assert default_layout(RT, fifo=True) == 'servo'
+    assert default_layout(LS) == 'processes'
+    assert default_layout(RT, faults=[('plant', 1.0)]) == 'processes'
+    assert default_layout(RT, external={'controller': ['x']}) == 'processes'
+
+
+def test_auto_asks_fifo_in_realtime_only_outside_the_container(permitted):
+    fifo = graph.DEFAULT_FIFO if permitted else None
+    assert default_sched(RT, 'servo') == fifo
+    assert default_sched(RT, 'processes') == fifo
+    assert default_sched(RT, 'container') is None
+    assert default_sched(LS, 'servo') is None
+
+
+def _sched_of(run):
+    return {name: {**run.scheduling.get('*', {}), **run.scheduling.get(name, {})}
+            .get(SCHED_ENV) for name in run.processes}
+
+
+def test_a_realtime_run_by_default(permitted, tmp_path):
+    run = GraphRun(RT, log_dir=str(tmp_path))
+    if permitted:
+        assert run.layout == 'servo' and run.busy_poll == ()
+        assert _sched_of(run) == {'plant': 'fifo:10', 'servo': 'fifo:10'}
+    else:
+        assert run.layout == 'container' and run.busy_poll == ('container',)
+        assert _sched_of(run) == {'container': None}
+    ls = GraphRun(LS, log_dir=str(tmp_path))
+    assert ls.layout == 'processes' and set(_sched_of(ls).values()) == {None}
+
+
+def test_none_explicit_and_busy_polling_processes(permitted, tmp_path):
+    run = GraphRun(RT, sched='none', log_dir=str(tmp_path))
+    assert run.layout == 'container' and set(_sched_of(run).values()) == {None}
+    run = GraphRun(RT, sched=None, layout='servo', log_dir=str(tmp_path))
+    assert set(_sched_of(run).values()) == {None}
+    run = GraphRun(RT, sched='fifo:20', log_dir=str(tmp_path))
+    assert run.layout == 'servo' and set(_sched_of(run).values()) == {'fifo:20'}
+    # a process asked to busy-poll is left out of the automatic request
+    run = GraphRun(RT, layout='servo', busy_poll=('servo',), log_dir=str(tmp_path))
+    assert _sched_of(run) == {'plant': 'fifo:10' if permitted else None, 'servo': None}
+    assert run.scheduling['servo'][scheduling.BUSY_POLL_ENV] == '1'
+    # ... an explicit request for both is refused, as before
+    with pytest.raises(ValueError, match='SCHED_FIFO'):
+        GraphRun(RT, layout='servo', busy_poll=('servo',), sched='fifo:10',
+                 log_dir=str(tmp_path))
+    # a request per process already given stands alone
+    run = GraphRun(RT, layout='servo', scheduling={'plant': {SCHED_ENV: 'fifo:5'}},
+                   log_dir=str(tmp_path))
+    assert _sched_of(run) == {'plant': 'fifo:5', 'servo': None}
+
+
+@pytest.mark.parametrize('text, parsed', [('auto', 'auto'), ('none', 'none'),
+                                          ('fifo', 'fifo:10'), ('fifo:1', 'fifo:1'),
+                                          ('fifo:99', 'fifo:99')])
+def test_parse_sched(text, parsed):
+    assert parse_sched(text) == parsed
+
+
+@pytest.mark.parametrize('text', ['fifo:0', 'fifo:100', 'fifo:x', 'rr:10', 'fifo:', ''])
+def test_parse_sched_refuses_with_the_range(text):
+    with pytest.raises(ValueError, match=r'sched must be auto, none or fifo:PRIO .*\[1, 99\]'):
+        parse_sched(text)
+
+
+def test_the_launcher_option(capsys):
+    ap = build_parser()
+    assert ap.parse_args([]).sched == 'auto'
+    from lamost_mount.tools.launch import main
+    assert main(['--sched', 'fifo:200']) == 2
+    assert "sched must be auto, none or fifo:PRIO" in capsys.readouterr().err
+
+
+def test_the_probe_leaves_this_thread_as_it_was():
+    import os
+    before = os.sched_getscheduler(0)
+    assert graph.fifo_permitted() in (True, False)
+    assert os.sched_getscheduler(0) == before
