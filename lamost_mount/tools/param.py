@@ -18,6 +18,7 @@ Usage: ``lamost-mount-param set controller hosm_gain 12.0 --domain-id 42`` ·
 import argparse
 import os
 import sys
+import time
 
 from .topics import ros_session
 
@@ -64,6 +65,10 @@ def value_text(value):
     return text.removesuffix('\n...\n').strip()
 
 
+#: a request without an answer for this long is sent again [s]
+RESEND_S = 2.0
+
+
 class Remote:
     """The parameter services of one node, called synchronously with a timeout."""
 
@@ -77,18 +82,28 @@ class Remote:
     def ready(self):
         return self.client.wait_for_services(timeout_sec=self.timeout)
 
-    def call(self, future):
-        self.executor.spin_until_future_complete(future, timeout_sec=self.timeout)
-        if not future.done():
-            raise TimeoutError(f"node '{self.name}' did not answer within {self.timeout:g} s")
-        return future.result()
+    def call(self, request):
+        """The answer to ``request()`` (it sends one and returns its future), sent again
+        every RESEND_S without an answer: the middleware may drop a request to, or an
+        answer from, a service whose reader matched only just now."""
+        end = time.monotonic() + self.timeout
+        while True:
+            future = request()
+            left = end - time.monotonic()
+            self.executor.spin_until_future_complete(
+                future, timeout_sec=max(0.0, min(RESEND_S, left)))
+            if future.done():
+                return future.result()
+            if time.monotonic() >= end:
+                raise TimeoutError(
+                    f"node '{self.name}' did not answer within {self.timeout:g} s")
 
     def names(self):
-        return sorted(self.call(self.client.list_parameters()).result.names)
+        return sorted(self.call(self.client.list_parameters).result.names)
 
     def values(self, names):
         """{name: ParameterValue}; a name the node does not have is left out."""
-        got = self.call(self.client.get_parameters(list(names))).values
+        got = self.call(lambda: self.client.get_parameters(list(names))).values
         if len(got) == len(names):
             return dict(zip(names, got))
         known = set(self.names())        # the node answers nothing if one is unknown
@@ -96,11 +111,12 @@ class Remote:
         if not known_names:
             return {}
         return dict(zip(known_names,
-                        self.call(self.client.get_parameters(known_names)).values))
+                        self.call(lambda: self.client.get_parameters(known_names)).values))
 
     def set(self, name, value):
         from rclpy.parameter import Parameter
-        res = self.call(self.client.set_parameters([Parameter(name, value=value)]))
+        # setting the same value again, should the first answer be lost, changes nothing
+        res = self.call(lambda: self.client.set_parameters([Parameter(name, value=value)]))
         return res.results[0]
 
 
