@@ -38,11 +38,13 @@ def main():
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--interval', type=float, default=30.0)
     ap.add_argument('--json')
-    ap.add_argument('--layout', default='container',
-                    help='container (default, as a realtime launch), servo, processes')
+    ap.add_argument('--layout', default=None,
+                    help="servo, container or processes (default: the launcher's realtime "
+                         'default - servo with SCHED_FIFO where permitted, else container)')
     ap.add_argument('--delay-compensation', type=int, default=0, metavar='D')
     args = ap.parse_args()
-    print(f'# {machine()}, {time.strftime("%Y-%m-%d")}, layout {args.layout}', flush=True)
+    print(f'# {machine()}, {time.strftime("%Y-%m-%d")}, layout {args.layout or "default"}',
+          flush=True)
     sc = Scenario(mode='realtime', rate_hz=args.rate, duration_s=args.duration,
                   settle_s=min(5.0, args.duration / 2))
     if args.delay_compensation:
@@ -76,7 +78,8 @@ def main():
 
     m = run_graph(sc, progress=False, monitor=monitor, layout=args.layout)
     out = {'rows': rows, 'duration_s': args.duration, 'rate_hz': args.rate,
-           'layout': args.layout, 'machine': machine(), 'date': time.strftime('%Y-%m-%d'),
+           'layout': m.get('layout', args.layout), 'machine': machine(),
+           'date': time.strftime('%Y-%m-%d'),
            'rms_arcsec': m.get('position_error_rms_arcsec'),
            'late_commands': m.get('late_commands'), 'missed_commands': m.get('missed_commands'),
            'failure': m.get('failure'), 'delay_compensation': args.delay_compensation,
@@ -112,10 +115,14 @@ def main():
               f"{100 * out['late_rate_worst_window']:.2f} %")
     polling = sorted({n for n, st in (m.get('scheduling') or {}).items()
                       if st.get('busy_poll') == 'on'})
-    print(f"run: late {m.get('late_commands')}, missed {m.get('missed_commands')}, RMS "
+    fifo = sorted({n for n, st in (m.get('scheduling') or {}).items()
+                   if str(st.get('sched', '')).startswith('fifo')})
+    print(f"run: layout {m.get('layout')}, late {m.get('late_commands')}, missed "
+          f"{m.get('missed_commands')}, RMS "
           f"{m.get('position_error_rms_arcsec')}\", degraded law {m.get('degraded_commands')} "
           f"commands in {m.get('degraded_entries')} entries, safe state "
           f"{m.get('safe_state_entries')} entries, busy-polling nodes {polling or 'none'}, "
+          f"SCHED_FIFO nodes {fifo or 'none'}, "
           f"failure {m.get('failure')}")
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as fh:

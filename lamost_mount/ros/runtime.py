@@ -105,8 +105,11 @@ class Runtime:
     Parameter services are served from a second wait set every SERVICES_S
     (their latency does not matter, their cost in every wait does)."""
 
-    def __init__(self, nodes, context, take_at_once=TAKE_AT_ONCE, busy_poll=False):
+    def __init__(self, nodes, context, take_at_once=TAKE_AT_ONCE, busy_poll=False,
+                 guard=None):
         self.nodes = list(nodes)
+        #: scheduling.FifoGuard: SCHED_FIFO only while the loop keeps up
+        self.guard = guard
         self.context = context
         self.take_at_once = take_at_once
         #: poll the wait set without sleeping (ros/scheduling.py: busy polling)
@@ -175,6 +178,8 @@ class Runtime:
         if now >= self._services_at:
             self._serve_all()
             self._services_at = now + int(SERVICES_S * 1e9)
+            if self.guard is not None:
+                self.guard.check()
 
     def _wait(self, max_wait_s):
         ws = self._ws
@@ -243,7 +248,8 @@ def run_nodes(factories, args=None, name='node'):
         # sight, so that a full collection does not stall the loop (~0.1 s here)
         gc.freeze()
         Runtime(nodes, rclpy.get_default_context(),
-                busy_poll=applied['busy_poll'] == 'on').spin(stop)
+                busy_poll=applied['busy_poll'] == 'on',
+                guard=scheduling.FifoGuard(name)).spin(stop)
     except ConfigError as exc:
         print(f'[{name}] refused configuration: {exc}', file=sys.stderr, flush=True)
         code = 2

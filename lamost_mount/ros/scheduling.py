@@ -33,6 +33,7 @@ import ctypes
 import os
 import struct
 import sys
+import time
 
 SCHED_ENV = 'LAMOST_MOUNT_SCHED'
 CPUS_ENV = 'LAMOST_MOUNT_CPUS'
@@ -148,6 +149,60 @@ def parse_sched(text):
         raise ValueError(f'sched must be auto, none or fifo:PRIO with PRIO an integer in '
                          f'[{lo}, {hi}], got {text!r}')
     return f'fifo:{value}'
+
+
+#: a SCHED_FIFO loop thread busier than this share of a CPU ...
+FIFO_MAX_SHARE = 0.95
+#: ... over this many consecutive windows of FIFO_WINDOW_S gives SCHED_FIFO up
+FIFO_WINDOWS = 2
+FIFO_WINDOW_S = 1.0
+
+
+def demote_all_threads():
+    """Every thread of this process back to SCHED_OTHER (Linux: /proc/self/task)."""
+    for tid in os.listdir('/proc/self/task'):
+        try:
+            os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
+        except OSError:                  # a thread that ended meanwhile
+            pass
+
+
+class FifoGuard:
+    """SCHED_FIFO only while the loop keeps up: a real-time loop thread that cannot
+    (its work exceeds the period) never sleeps, and would leave every normal thread
+    of its CPU - the launcher's recorder, a shell - only the kernel's real-time
+    throttling share. :meth:`check`, called by the loop thread on every round,
+    measures that thread's CPU time; busier than FIFO_MAX_SHARE in FIFO_WINDOWS
+    windows in a row, it puts every thread of the process back to SCHED_OTHER,
+    warns and says so in APPLIED['sched']."""
+
+    def __init__(self, name, clock=time.monotonic, cpu=time.thread_time,
+                 demote=demote_all_threads):
+        self.name, self.clock, self.cpu, self.demote = name, clock, cpu, demote
+        self.active = APPLIED['sched'].startswith('fifo')
+        self.t0, self.cpu0 = clock(), cpu()
+        self.busy_windows = 0
+
+    def check(self):
+        """True when it gave SCHED_FIFO up in this call."""
+        if not self.active:
+            return False
+        now = self.clock()
+        if now - self.t0 < FIFO_WINDOW_S:
+            return False
+        cpu = self.cpu()
+        share = (cpu - self.cpu0) / (now - self.t0)
+        self.t0, self.cpu0 = now, cpu
+        self.busy_windows = self.busy_windows + 1 if share > FIFO_MAX_SHARE else 0
+        if self.busy_windows < FIFO_WINDOWS:
+            return False
+        self.demote()
+        self.active = False
+        APPLIED['sched'] = f"other (gave up {APPLIED['sched']}: loop {share:.0%} of a CPU)"
+        print(f'[{self.name}] warning: the loop cannot keep up ({share:.0%} of a CPU for '
+              f'{FIFO_WINDOWS * FIFO_WINDOW_S:g} s): SCHED_FIFO given up, running on '
+              'without it', file=sys.stderr, flush=True)
+        return True
 
 
 def _cpu_latency(name, text):

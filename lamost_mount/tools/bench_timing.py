@@ -114,9 +114,10 @@ def _polling(m):
     """', busy poll' if a node process of the run busy-polled, ', SCHED_FIFO' if one
     ran with it."""
     states = m.get('scheduling', {}).values()
+    sched = [str(st.get('sched', '')) for st in states]
     return (', busy poll' if any(st.get('busy_poll') == 'on' for st in states) else '') + (
-        ', SCHED_FIFO' if any(str(st.get('sched', '')).startswith('fifo') for st in states)
-        else '')
+        ', SCHED_FIFO' if any(s.startswith('fifo') for s in sched) else '') + (
+        ', SCHED_FIFO given up' if any('gave up fifo' in s for s in sched) else '')
 
 
 def realtime_rows(duration):
