@@ -17,8 +17,10 @@ from lamost_mount.core.config import Scenario
 from test_graph import assert_no_node_left, start_graph
 
 
-def diag_values(probe, node):
-    """Latest /diagnostics values of a node, collected by spinning the probe."""
+def diag_values(probe, node, missing_ok=False):
+    """Latest /diagnostics values of a node, collected by spinning the probe (5 s at
+    most; none by then: AssertionError, or {} with ``missing_ok`` - for a caller
+    that polls with a deadline of its own, as while the nodes start)."""
     from diagnostic_msgs.msg import DiagnosticArray
     got = {}
 
@@ -27,8 +29,13 @@ def diag_values(probe, node):
             if st.name == f'lamost_mount/{node}':
                 got.update({kv.key: kv.value for kv in st.values})
     sub = probe.node.create_subscription(DiagnosticArray, TOPICS['diagnostics'], cb, 10)
-    probe.wait_for(lambda: bool(got), 5.0, f'{node} diagnostics')
-    probe.node.destroy_subscription(sub)
+    try:
+        probe.wait_for(lambda: bool(got), 5.0, f'{node} diagnostics')
+    except AssertionError:
+        if not missing_ok:
+            raise
+    finally:
+        probe.node.destroy_subscription(sub)
     return got
 
 

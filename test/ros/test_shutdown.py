@@ -55,8 +55,10 @@ def terminate_within(proc, label, limit=EXIT_S):
 
 
 def diag_sample(probe, node):
+    """The sample the node last reported; -1 before its first /diagnostics (the
+    callers wait with deadlines of their own)."""
     from test_safety import diag_values
-    return int(diag_values(probe, node).get('sample', -1))
+    return int(diag_values(probe, node, missing_ok=True).get('sample', -1))
 
 
 @pytest.mark.parametrize('node', ['plant', 'observer', 'controller'])
