@@ -123,18 +123,26 @@ def test_dead_controller_puts_the_drive_in_its_safe_state_and_restart_recovers(
         assert all(u == 0.0 for u in after())
         assert diag_values(probe, 'plant')['safe_state'] == 'True'
         # restart the controller: commands return, the drive leaves its safe state
+        log = open(tmp_path / 'restarted_controller.log', 'wb')
         extra = subprocess.Popen(node_command('controller', str(tmp_path / 'params.yaml')),
-                                 env=ros_env(domain), stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.DEVNULL)
+                                 env=ros_env(domain), stdout=log, stderr=subprocess.STDOUT)
         k_restart = seen[-1][0]
-        probe.wait_for(lambda: any(u != 0.0 for k, u in seen if k > k_restart), 30.0,
-                       'commands after the restart')
+        try:
+            probe.wait_for(lambda: any(u != 0.0 for k, u in seen if k > k_restart), 30.0,
+                           'commands after the restart')
+        except AssertionError as exc:         # what the restarted controller and the plant said
+            log.flush()
+            said = (tmp_path / 'restarted_controller.log').read_text(errors='replace')[-3000:]
+            raise AssertionError(f'{exc}; applied since: {seen[-5:]}; plant: '
+                                 f"{diag_values(probe, 'plant', missing_ok=True)}; "
+                                 f'restarted controller:\n{said}') from None
         probe.spin_for(1.0)
         assert int(diag_values(probe, 'plant')['safe_state_exits']) >= 1
     finally:
         if extra is not None:
             extra.send_signal(signal.SIGINT)
             extra.wait(timeout=20)
+            log.close()
         graph.stop()
     assert_no_node_left(domain)
 
