@@ -199,9 +199,8 @@ class FifoGuard:
         self.demote()
         self.active = False
         APPLIED['sched'] = f"other (gave up {APPLIED['sched']}: loop {share:.0%} of a CPU)"
-        print(f'[{self.name}] warning: the loop cannot keep up ({share:.0%} of a CPU for '
-              f'{FIFO_WINDOWS * FIFO_WINDOW_S:g} s): SCHED_FIFO given up, running on '
-              'without it', file=sys.stderr, flush=True)
+        _warn(self.name, f'the loop cannot keep up ({share:.0%} of a CPU for '
+                         f'{FIFO_WINDOWS * FIFO_WINDOW_S:g} s): SCHED_FIFO given up')
         return True
 
 

@@ -12,6 +12,7 @@ end when this process dies: parent-death signal and the parent pid they are
 given) and returns the metrics. :func:`run_graph` does all of it.
 """
 import ctypes
+import functools
 import os
 import random
 import signal
@@ -85,24 +86,23 @@ def default_layout(sc, faults=(), external=None, fifo=None):
     return 'servo' if (fifo_permitted() if fifo is None else fifo) else 'container'
 
 
-_FIFO_PERMITTED = []
-
-
+@functools.cache
 def fifo_permitted():
     """Whether a thread of this process may take SCHED_FIFO (root, or an RLIMIT_RTPRIO
     that allows it), tried once on a short-lived thread of its own so that nothing
     else changes; the node processes it starts inherit the same rights."""
-    if not _FIFO_PERMITTED:
-        def probe():
-            try:                    # pid 0: the calling thread only (Linux)
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-                _FIFO_PERMITTED.append(True)
-            except (AttributeError, OSError):
-                _FIFO_PERMITTED.append(False)
-        t = threading.Thread(target=probe, name='fifo-probe')
-        t.start()
-        t.join()
-    return _FIFO_PERMITTED[0]
+    granted = []
+
+    def probe():
+        try:                        # pid 0: the calling thread only (Linux)
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+            granted.append(True)
+        except (AttributeError, OSError):
+            pass
+    t = threading.Thread(target=probe, name='fifo-probe')
+    t.start()
+    t.join()
+    return bool(granted)
 
 
 def default_sched(sc, layout):
