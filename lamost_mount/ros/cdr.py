@@ -17,6 +17,8 @@ rclpy's own serializer.
 """
 import struct
 
+import numpy as np
+
 from .messages import JOINT, frame_of
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
@@ -186,6 +188,52 @@ class Template:
         return [tuple(struct.unpack_from('<d', data, o[n][i])[0] for n in names)
                 for i in range(len(self.joints))]
 
+    def offsets_of(self, names):
+        """Byte offsets of the named numbers, joint by joint (a per-joint array's
+        element of each joint; a plain number as it is): [[offset per name] per
+        joint]; None for a name the layout does not have."""
+        def at(name, i):
+            off = self.joint_offsets.get(name, self.offsets.get(name))
+            return off[i] if isinstance(off, list) else off
+        return [[at(n, i) for n in names] for i in range(len(self.joints))]
+
+    def read_many(self, datas, offsets):
+        """Many messages at once: (matched, stamps_ns, values). ``matched`` is a bool
+        array (the message has this layout, as :meth:`matches`), ``stamps_ns`` an
+        int64 array and ``values`` a float array of shape (len(datas), *shape of
+        ``offsets``) - the float64 at each offset (0.0 where it is None); both are
+        0 where not matched."""
+        n = len(datas)
+        flat = [o for row in offsets for o in row]
+        shape = (n, *np.shape(np.array(offsets, dtype=object)))
+        matched = np.zeros(n, bool)
+        stamps = np.zeros(n, np.int64)
+        values = np.zeros((n, len(flat)))
+        lengths = np.fromiter(map(len, datas), int, n)
+        tmpl = np.frombuffer(self.template, np.uint8)
+        fixed = np.concatenate([np.arange(0, 4)] + [np.arange(a, b) for a, b in self.fixed])
+        for length in np.unique(lengths):
+            if not self.min_len <= length <= len(self.template):
+                continue
+            rows = np.flatnonzero(lengths == length)
+            arr = np.frombuffer(b''.join(datas[i] for i in rows), np.uint8).reshape(-1, length)
+            ok = (arr[:, fixed] == tmpl[fixed]).all(axis=1)
+            rows, arr = rows[ok], arr[ok]
+            matched[rows] = True
+            o = self.offsets
+            stamps[rows] = (_column(arr, o['sec'], '<i4').astype(np.int64) * 1_000_000_000
+                            + _column(arr, o['nanosec'], '<u4'))
+            for k, off in enumerate(flat):
+                if off is not None:
+                    values[rows, k] = _column(arr, off, '<f8')
+        return matched, stamps, values.reshape(shape)
+
     def age_ns(self, data):
         sec, nsec = struct.unpack_from('<iI', data, self.offsets['age_sec'])
         return sec * 1_000_000_000 + nsec
+
+
+def _column(arr, offset, dtype):
+    """The number of type ``dtype`` at byte ``offset`` of every row of a uint8 array."""
+    size = np.dtype(dtype).itemsize
+    return np.ascontiguousarray(arr[:, offset:offset + size]).view(dtype)[:, 0]

@@ -1,8 +1,9 @@
 """Recorder node: subscribes to the evaluation topics and scores a graph run.
 
 Used in-process by the launcher. Messages are taken serialised (``raw=True``)
-so the callbacks stay cheap while the loop runs; they are deserialised once at
-the end and joined by sample index, then scored by lamost_mount.metrics exactly
+so the callbacks stay cheap while the loop runs; they are decoded once at the
+end (those of our layout read at their fixed offsets, all at once) and joined
+by sample index, then scored by lamost_mount.metrics exactly
 as the offline simulator scores its traces.
 """
 from collections import namedtuple
@@ -19,6 +20,7 @@ from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.metrics import compute_metrics
+from .cdr import Template
 from .diagnostics import StatusValues
 from .messages import JOINT, TOPIC_TYPES, TOPICS, VOLTAGE_COMPONENT, SampleClock, message_class
 from .qos import CLOCK_QOS, DIAG_QOS, RECORD_QOS, START_QOS
@@ -44,6 +46,31 @@ def _value(key, msg, joint):
             pt.effort[i] if len(pt.effort) > i else 0.0, pt.velocities[i])
 
 
+def layouts(joints):
+    """{recorded key: (cdr.Template, byte offsets per joint of _value's numbers)}."""
+    names = ('position', 'acceleration', 'effort', 'velocity')
+    traj, ref = Template('trajectory', joints), Template('reference', joints)
+    volt = Template('vector3_stamped', joints)
+    return {'truth': (traj, traj.offsets_of(names)),
+            'observer_state': (traj, traj.offsets_of(names)),
+            'reference': (ref, ref.offsets_of(names)),
+            'applied_voltage': (volt, [[volt.offsets[VOLTAGE_COMPONENT[j]]] for j in joints])}
+
+
+def decode(key, datas, layout, joints, sclock):
+    """(sample index, value per joint) of each serialised message on ``key``: those of
+    our layout (``layout``: an entry of layouts) read at their fixed offsets all at
+    once, any other deserialised."""
+    tmpl, offsets = layout
+    matched, stamps, values = tmpl.read_many(datas, offsets)
+    index = np.rint(stamps * sclock.rate / 1e9).astype(int).tolist()
+    out = list(zip(index, (tuple(map(tuple, v)) for v in values.tolist())))
+    for i in np.flatnonzero(~matched).tolist():
+        msg = deserialize_message(datas[i], RECORDED[key])
+        out[i] = (sclock.index(msg.header.stamp), tuple(_value(key, msg, j) for j in joints))
+    return out
+
+
 class RecorderNode(Node):
     """Collects the evaluation topics of one run."""
 
@@ -53,6 +80,7 @@ class RecorderNode(Node):
         self.joints = tuple(joints)          # the run's axes: scored one by one
         self.raw = {key: [] for key in RECORDED}
         self._decoded = {key: [] for key in RECORDED}   # raw[key][i] read: _samples
+        self.layouts = layouts(self.joints)
         self.lock = threading.Lock()
         self.diagnostics = {}
         self.diagnostics_at = {}         # node status name -> monotonic receipt time
@@ -136,13 +164,12 @@ class RecorderNode(Node):
 
     def _samples(self, key):
         """(sample index, value per joint) of every message recorded on ``key`` so far,
-        each deserialised once (every axis and every caller reads the same ones)."""
+        each decoded once (every axis and every caller reads the same ones)."""
         done, raw = self._decoded[key], self.raw[key]
         n = len(raw)                         # the callbacks append while we read
-        for data in raw[len(done):n]:
-            msg = deserialize_message(data, RECORDED[key])
-            done.append((self.sclock.index(msg.header.stamp),
-                         tuple(_value(key, msg, j) for j in self.joints)))
+        if n > len(done):
+            done.extend(decode(key, raw[len(done):n], self.layouts[key], self.joints,
+                               self.sclock))
         return done[:n]
 
     def score(self, settle_s, n_expected=None, reference_obj=None, joint=None):
