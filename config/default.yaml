@@ -55,6 +55,8 @@
     encoder_speed_limit_arcsec_s: 36000.0
     # drive slew-rate limit |du/dt| (0: off); applied after clamping (the observer then takes the applied voltage from the plant, not the command) [V/s]; a finite number in [0.0, 1000000000.0]
     voltage_rate_limit: 0.0
+    # samples per message on /mount/truth and /mount/reference (a JointTrajectory of that many points, point i at the header stamp + time_from_start); more than 1 spares the graph two messages per sample (docs/topics.md) [samples]; an integer in [1, 100]
+    evaluation_batch: 1
 plant:
   ros__parameters:
     # RK4 integration sub-steps per sample; an integer in [1, 1000]

@@ -201,6 +201,10 @@ PARAMS = (
        hi=1000),
     _p('clock_every', PLANT, 1, '/clock is published every clock_every samples', 'samples',
        lo=1, hi=100000),
+    _p('evaluation_batch', COMMON, 1,
+       'samples per message on /mount/truth and /mount/reference (a JointTrajectory of that '
+       'many points, point i at the header stamp + time_from_start); more than 1 spares the '
+       'graph two messages per sample (docs/topics.md)', 'samples', lo=1, hi=100),
     _p('start_gate', PLANT, False,
        'the run also waits for a message on /mount/start (the launcher sends it once its '
        'recorder has matched every writer, so it misses no sample)'),
@@ -426,6 +430,10 @@ def check_cross(values):
                                                                  'hosm_levant'):
         raise ConfigError(f"parameter 'controller' {values['controller']!r} works without "
                           'delay_compensation only (its inputs are not predicted)')
+    if values['evaluation_batch'] > 1 and values['controller'] == 'hosm_true_accel':
+        raise ConfigError("parameter 'evaluation_batch' must be 1 with controller "
+                          "'hosm_true_accel' (it reads /mount/truth every sample), got "
+                          f"{values['evaluation_batch']!r}")
     faults = ('command_drop_probability', 'command_extra_delay_s', 'encoder_drop_probability',
               'encoder_extra_delay_s')
     if values['delay_compensation'] and any(values[f] > 0 for f in faults):

@@ -99,16 +99,21 @@ def _joint_state(w, joints):
     w.array('effort', 0)
 
 
-def _trajectory(w, joints, effort=True):
+def _trajectory(w, joints, effort=True, points=1):
+    """Point 0's numbers are named as they are ('position', 'age_sec'), point i's
+    with '@i' ('position@1')."""
     w.header(frame_of(joints))
     w.strings(joints)
-    w.uint32(1)                                   # one point
-    w.array('position', len(joints))
-    w.array('velocity', len(joints))
-    w.array('acceleration', len(joints))
-    w.array('effort', len(joints) if effort else 0)
-    w.int32(0, 'age_sec')                         # time_from_start
-    w.uint32(0, 'age_nanosec')
+    w.uint32(points)
+    w.offsets['points_at'] = w._here() - 4        # the count (also checked as fixed)
+    for i in range(points):
+        at = f'@{i}' if i else ''
+        w.array('position' + at, len(joints))
+        w.array('velocity' + at, len(joints))
+        w.array('acceleration' + at, len(joints))
+        w.array('effort' + at, len(joints) if effort else 0)
+        w.int32(0, 'age_sec' + at)                # time_from_start
+        w.uint32(0, 'age_nanosec' + at)
 
 
 def _vector3(w, names):
@@ -131,12 +136,16 @@ LAYOUTS = {
 
 class Template:
     """One message layout for the joints ``joints``: pack a sample into a copy of its
-    bytes, or read one."""
+    bytes, or read one. ``points``: a trajectory layout with that many points."""
 
-    def __init__(self, layout, joints=(JOINT,)):
+    def __init__(self, layout, joints=(JOINT,), points=1):
         w = Writer()
         self.joints = tuple(joints)
-        LAYOUTS[layout](w, self.joints)
+        self.points = points
+        if points == 1:
+            LAYOUTS[layout](w, self.joints)
+        else:
+            _trajectory(w, self.joints, effort=layout != 'reference', points=points)
         self.template, self.min_len = w.bytes()
         self.joint_offsets = {k: v for k, v in w.offsets.items() if isinstance(v, list)}
         # one joint: every number at one offset (the arrays' single elements)
@@ -154,8 +163,9 @@ class Template:
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
         struct.pack_into('<iI', b, o['sec'], sec, nsec)
         for name, v in values.items():
-            if name == 'age_ns':
-                struct.pack_into('<iI', b, o['age_sec'], *divmod(v, 1_000_000_000))
+            if name.startswith('age_ns'):
+                at = name[len('age_ns'):]
+                struct.pack_into('<iI', b, o['age_sec' + at], *divmod(v, 1_000_000_000))
                 continue
             off = o[name]
             if isinstance(off, list):                 # several joints: one value each
@@ -197,17 +207,19 @@ class Template:
             return off[i] if isinstance(off, list) else off
         return [[at(n, i) for n in names] for i in range(len(self.joints))]
 
-    def read_many(self, datas, offsets):
+    def read_many(self, datas, offsets, age=False):
         """Many messages at once: (matched, stamps_ns, values). ``matched`` is a bool
         array (the message has this layout, as :meth:`matches`), ``stamps_ns`` an
         int64 array and ``values`` a float array of shape (len(datas), *shape of
         ``offsets``) - the float64 at each offset (0.0 where it is None); both are
-        0 where not matched."""
+        0 where not matched. With ``age``, also the time_from_start [ns] of each
+        (an int64 array)."""
         n = len(datas)
         flat = [o for row in offsets for o in row]
         shape = (n, *np.shape(np.array(offsets, dtype=object)))
         matched = np.zeros(n, bool)
         stamps = np.zeros(n, np.int64)
+        ages = np.zeros(n, np.int64)
         values = np.zeros((n, len(flat)))
         lengths = np.fromiter(map(len, datas), int, n)
         tmpl = np.frombuffer(self.template, np.uint8)
@@ -223,9 +235,14 @@ class Template:
             o = self.offsets
             stamps[rows] = (_column(arr, o['sec'], '<i4').astype(np.int64) * 1_000_000_000
                             + _column(arr, o['nanosec'], '<u4'))
+            if age:
+                ages[rows] = (_column(arr, o['age_sec'], '<i4').astype(np.int64)
+                              * 1_000_000_000 + _column(arr, o['age_nanosec'], '<u4'))
             for k, off in enumerate(flat):
                 if off is not None:
                     values[rows, k] = _column(arr, off, '<f8')
+        if age:
+            return matched, stamps, values.reshape(shape), ages
         return matched, stamps, values.reshape(shape)
 
     def age_ns(self, data):

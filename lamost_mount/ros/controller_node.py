@@ -23,13 +23,14 @@ from ..core.config import CONTROLLER
 from ..core.loop.axes import Joined
 from ..core.loop.control import ControlPath
 from .diagnostics import HopLatency, RateMeter, Trace, publish_status
-from .wire import Wire
+from .wire import TrajectoryBatch, Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
 from .qos import DIAG_QOS, PUB_QOS, sub_qos
 from .runtime import run_node, take_all
 
 WATCH_S = 0.05       # the encoder is taken at least this often without estimates
+FLUSH_IDLE_S = 0.5   # a reference batch waiting this long without a new sample is sent
 RUNTIME = ('baseline_tuning', 'hosm_gain', 'hosm_beta1', 'hosm_beta2', 'hosm_law', 'reference',
            'sine_amplitude_arcsec', 'sine_offset_arcsec', 'sine_omega',
            'slope_rate_arcsec_s', 'slope_offset_arcsec', 'tracking_rate_arcsec_s',
@@ -50,6 +51,10 @@ class ControllerNode(Node):
         self.path = self.paths[0]            # the first axis's: watch, state source
         self.join = Joined(len(self.paths))
         self.wire = Wire(sc.axis_names)
+        self.ref_batch = TrajectoryBatch(self.wire, 'reference', sc.evaluation_batch,
+                                         self.sclock)
+        self._last_index = int(round(sc.duration_s * sc.rate_hz)) - 1
+        self._ref_added = 0.0                # monotonic time of the newest reference
         self.first_sample = None             # first sample this process published
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/observer/state publish -> take
@@ -176,10 +181,22 @@ class ControllerNode(Node):
             ns = self.sclock.stamp_ns(idx)
             self.pub_cmd.publish(w.voltages(ns, [c.volts for c in cmds]))
             self.trace('command_out', idx)
-            refs = [c.ref for c in cmds]
-            self.later.append(lambda ns=ns, refs=refs: self.pub_ref.publish(w.REFERENCE.pack(
-                ns, position=[r[0] for r in refs], velocity=[r[1] for r in refs],
-                acceleration=[r[2] for r in refs])))
+            refs = [tuple(c.ref[:3]) for c in cmds]
+            self.later.append(lambda idx=idx, refs=refs: self._send_reference(idx, refs))
+
+    def _send_reference(self, idx, refs):
+        """The reference of sample idx, in its batch (evaluation_batch); the run's last
+        sample ends its batch."""
+        self._ref_added = time.monotonic()
+        for data in self.ref_batch.add(idx, refs):
+            self.pub_ref.publish(data)
+        if idx >= self._last_index:
+            self._flush_reference()
+
+    def _flush_reference(self):
+        data = self.ref_batch.flush()
+        if data is not None:
+            self.pub_ref.publish(data)
 
     def _log_watch(self):
         degraded = self.path.watch.degraded
@@ -194,6 +211,8 @@ class ControllerNode(Node):
                                        f"{self.path.stats['recovered_at_sample']}: nominal law")
 
     def _publish_diagnostics(self):
+        if self.ref_batch.pending and time.monotonic() - self._ref_added > FLUSH_IDLE_S:
+            self._flush_reference()          # no sample came for a while: send what waits
         p, w = self.path, self.path.watch
         stats = {k: sum(q.stats[k] for q in self.paths) if not k.endswith('_sample')
                  else p.stats[k] for k in p.stats}

@@ -31,7 +31,7 @@ from ..core.config import PLANT, ConfigError
 from ..core.loop.checkpoint import load_checkpoint, save_checkpoint, snapshot
 from ..core.loop.drive import DrivePath
 from .diagnostics import HopLatency, LatencyWindow, Trace, publish_status
-from .wire import Wire
+from .wire import TrajectoryBatch, Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
 from .qos import CLOCK_QOS, DIAG_QOS, PUB_QOS, START_QOS, sub_qos
@@ -56,6 +56,8 @@ class PlantNode(Node):
         self.drives = [DrivePath(s) for s in sc.axis_scenarios()]
         self.drive = self.drives[0]
         self.wire = Wire(sc.axis_names)
+        self.truth_batch = TrajectoryBatch(self.wire, 'trajectory', sc.evaluation_batch,
+                                           self.sclock)
         self.lead = sc.lead                  # command stamp = sample + lead
         self.started = self.finished = False
         self.origin_ns = None                # realtime: sample k due at origin + k ts
@@ -207,6 +209,19 @@ class PlantNode(Node):
         self.trace('encoder_out', k)
 
     def _send_truth(self, k, truths):
+        """The truth of sample k: in its batch (evaluation_batch), sent when that is
+        complete."""
+        for data in self.truth_batch.add(k, [(t.theta, t.omega, t.accel, t.disturbance)
+                                             for t in truths]):
+            self.pub_truth.publish(data)
+
+    def _flush_truth(self):
+        data = self.truth_batch.flush()
+        if data is not None:
+            self.pub_truth.publish(data)
+
+    def _resend_truth(self, k, truths):
+        """The truth of sample k again, on its own (lockstep's watchdog)."""
         self.pub_truth.publish(self.wire.TRAJECTORY.pack(
             self.sclock.stamp_ns(k), position=[t.theta for t in truths],
             velocity=[t.omega for t in truths], acceleration=[t.accel for t in truths],
@@ -305,7 +320,7 @@ class PlantNode(Node):
             for j, volts in self._known:            # the observer may have missed it
                 self._publish_applied(j, volts)
             self._send_encoder(k)
-            self._send_truth(k, [s.truth for s in self._sample])
+            self._resend_truth(k, [s.truth for s in self._sample])
             self._progress = (k, now)
 
     # ------------------------------------------------------------------ realtime
@@ -359,6 +374,7 @@ class PlantNode(Node):
         self.wall[1] = time.monotonic()
         for d in self.drives:
             d.finish()
+        self.later.append(self._flush_truth)         # behind the last sample's truth
         self.get_logger().info(f'finished {self.drive.n_steps} samples: {self.drive.stats}')
         self._publish_diagnostics()
 

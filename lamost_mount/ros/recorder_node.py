@@ -35,15 +35,31 @@ RECORDED = {
 }
 
 
-def _value(key, msg, joint):
-    """(position, acceleration, effort, velocity) of ``joint``'s trajectory point, or
-    its voltage."""
+#: on these topics point i of a message is the sample at its header stamp plus its
+#: time_from_start (evaluation_batch); the observer's time_from_start is an age
+SPREAD = ('truth', 'reference')
+
+
+def _value(key, msg, joint, point=0):
+    """(position, acceleration, effort, velocity) of ``joint`` in a trajectory point,
+    or its voltage."""
     if key == 'applied_voltage':
         return (getattr(msg.vector, VOLTAGE_COMPONENT[joint]),)
     i = list(msg.joint_names).index(joint)
-    pt = msg.points[0]
+    pt = msg.points[point]
     return (pt.positions[i], pt.accelerations[i],
             pt.effort[i] if len(pt.effort) > i else 0.0, pt.velocities[i])
+
+
+def _deserialised(key, data, joints, sclock):
+    """decode's entries of one message rclpy deserialises (each point of a batch)."""
+    msg = deserialize_message(data, RECORDED[key])
+    ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    if key not in SPREAD:
+        return [(sclock.index_ns(ns), tuple(_value(key, msg, j) for j in joints))]
+    return [(sclock.index_ns(ns + pt.time_from_start.sec * 1_000_000_000
+                             + pt.time_from_start.nanosec),
+             tuple(_value(key, msg, j, p) for j in joints)) for p, pt in enumerate(msg.points)]
 
 
 def layouts(joints):
@@ -58,16 +74,23 @@ def layouts(joints):
 
 
 def decode(key, datas, layout, joints, sclock):
-    """(sample index, value per joint) of each serialised message on ``key``: those of
-    our layout (``layout``: an entry of layouts) read at their fixed offsets all at
-    once, any other deserialised."""
+    """(sample index, value per joint) of each sample in the serialised messages on
+    ``key``: the one-point messages of our layout (``layout``: an entry of layouts)
+    read at their fixed offsets all at once, any other deserialised."""
     tmpl, offsets = layout
-    matched, stamps, values = tmpl.read_many(datas, offsets)
+    if key in SPREAD:
+        matched, stamps, values, ages = tmpl.read_many(datas, offsets, age=True)
+        stamps = stamps + ages
+    else:
+        matched, stamps, values = tmpl.read_many(datas, offsets)
     index = np.rint(stamps * sclock.rate / 1e9).astype(int).tolist()
-    out = list(zip(index, (tuple(map(tuple, v)) for v in values.tolist())))
-    for i in np.flatnonzero(~matched).tolist():
-        msg = deserialize_message(datas[i], RECORDED[key])
-        out[i] = (sclock.index(msg.header.stamp), tuple(_value(key, msg, j) for j in joints))
+    rows = [tuple(map(tuple, v)) for v in values.tolist()]
+    out = []
+    for i, ok in enumerate(matched.tolist()):
+        if ok:
+            out.append((index[i], rows[i]))
+        else:
+            out.extend(_deserialised(key, datas[i], joints, sclock))
     return out
 
 
@@ -79,7 +102,8 @@ class RecorderNode(Node):
         self.sclock = SampleClock(rate_hz)
         self.joints = tuple(joints)          # the run's axes: scored one by one
         self.raw = {key: [] for key in RECORDED}
-        self._decoded = {key: [] for key in RECORDED}   # raw[key][i] read: _samples
+        self._decoded = {key: [] for key in RECORDED}   # what _samples decoded
+        self._consumed = dict.fromkeys(RECORDED, 0)     # of raw[key], so far
         self.layouts = layouts(self.joints)
         self.lock = threading.Lock()
         self.diagnostics = {}
@@ -113,15 +137,24 @@ class RecorderNode(Node):
             if bag is not None:
                 bag.append((topic, type_name, data, time.time_ns()))
             if key == 'truth':
-                # distinct samples (the plant re-sends some): the stamp from the CDR
-                # header (4-byte encapsulation, then sec, nanosec)
-                try:
-                    little = data[1] & 1
-                    sec, nsec = struct.unpack_from('<iI' if little else '>iI', data, 4)
-                    self._truth_seen.add(self.sclock.index(_Stamp(sec, nsec)))
-                except (struct.error, IndexError):
-                    pass
+                self._count_truth(data)
         return cb
+
+    def _count_truth(self, data):
+        """Note the distinct samples of a truth message (the plant re-sends some): its
+        stamp from the CDR header (4-byte encapsulation, then sec, nanosec) and, in
+        our layout, its points (point i: sample + i); another layout counts once."""
+        try:
+            little = data[1] & 1
+            sec, nsec = struct.unpack_from('<iI' if little else '>iI', data, 4)
+            k = self.sclock.index(_Stamp(sec, nsec))
+            t = self.layouts['truth'][0]
+            at = t.offsets['points_at']
+            ours = all(data[a:b] == t.template[a:b] for a, b in t.fixed if b <= at)
+            n = struct.unpack_from('<I', data, at)[0] if ours else 1
+            self._truth_seen.update(range(k, k + max(1, n)))
+        except (struct.error, IndexError):
+            pass
 
     def _on_diag(self, msg):
         now = time.monotonic()
@@ -166,11 +199,12 @@ class RecorderNode(Node):
         """(sample index, value per joint) of every message recorded on ``key`` so far,
         each decoded once (every axis and every caller reads the same ones)."""
         done, raw = self._decoded[key], self.raw[key]
-        n = len(raw)                         # the callbacks append while we read
-        if n > len(done):
-            done.extend(decode(key, raw[len(done):n], self.layouts[key], self.joints,
+        n, first = len(raw), self._consumed[key]     # the callbacks append while we read
+        if n > first:
+            done.extend(decode(key, raw[first:n], self.layouts[key], self.joints,
                                self.sclock))
-        return done[:n]
+            self._consumed[key] = n
+        return list(done)
 
     def score(self, settle_s, n_expected=None, reference_obj=None, joint=None):
         """Metrics of ``joint`` (default: the first) over the samples present on
@@ -179,6 +213,7 @@ class RecorderNode(Node):
         With ``reference_obj`` (the axis's reference), samples the controller did
         not answer (it was dead) are scored against it too."""
         s = self.series(joint=joint)
+        recorded_ref = set(s['reference'])
         if reference_obj is not None:
             for i in s['truth']:
                 if i not in s['reference']:
@@ -202,6 +237,7 @@ class RecorderNode(Node):
                             est[:, 1], col['applied_voltage'][:, 0], settle_s)
         m['samples_recorded'] = int(idx.size)
         m['observer_samples'] = int(sum(1 for i in idx if i in s['observer_state']))
+        m['reference_samples'] = len(recorded_ref.intersection(idx.tolist()))
         col['t'] = t
         if n_expected is not None:
             m['samples_missing'] = int(max(0, n_expected - len(s['truth'])))

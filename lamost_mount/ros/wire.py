@@ -5,6 +5,8 @@ returns the stamp [ns] and, per joint, the numbers a path needs, or None for a
 message without them (a joint missing, missing arrays): the fixed-offset read of
 cdr.Template when the bytes have our layout, rclpy's deserializer otherwise.
 Whether the numbers are finite and plausible is the paths' business.
+:class:`TrajectoryBatch` gathers the truth's and the reference's samples into
+messages of several points (parameter evaluation_batch).
 """
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.serialization import deserialize_message
@@ -77,3 +79,48 @@ class Wire:
 
 #: the single-axis wire of the paper's scenario (joint 'azimuth')
 DEFAULT = Wire()
+
+
+class TrajectoryBatch:
+    """Consecutive samples of /mount/truth or /mount/reference gathered into one
+    JointTrajectory of up to ``size`` points: point i is sample first + i, its
+    time_from_start i sample periods (the header stamps sample first). A batch ends
+    after a sample whose index + 1 is a multiple of ``size`` (the truth's and the
+    reference's batches start at the same stamps) or before a sample that does not
+    follow the last. ``size`` 1: one message per sample, as without batching."""
+
+    NAMES = ('position', 'velocity', 'acceleration', 'effort')
+
+    def __init__(self, wire, layout, size, sclock):
+        self.wire, self.layout, self.size, self.sclock = wire, layout, int(size), sclock
+        self.names = self.NAMES if layout == 'trajectory' else self.NAMES[:3]
+        self._templates = {}
+        self.pending = []                    # (sample, [per-joint tuple of self.names])
+
+    def add(self, k, values):
+        """Sample k (per joint, the numbers of ``names``); returns the messages (bytes)
+        due now, in order."""
+        out = []
+        if self.pending and k != self.pending[-1][0] + 1:
+            out.append(self.flush())
+        self.pending.append((k, values))
+        if (k + 1) % self.size == 0:
+            out.append(self.flush())
+        return out
+
+    def flush(self):
+        """The message of the samples gathered so far (None if there are none)."""
+        if not self.pending:
+            return None
+        batch, self.pending = self.pending, []
+        n = len(batch)
+        t = self._templates.get(n)
+        if t is None:
+            t = self._templates[n] = Template(self.layout, self.wire.joints, points=n)
+        named = {}
+        for i, (_, values) in enumerate(batch):
+            at = f'@{i}' if i else ''
+            for j, name in enumerate(self.names):
+                named[name + at] = [v[j] for v in values]
+            named['age_ns' + at] = self.sclock.stamp_ns(i)
+        return t.pack(self.sclock.stamp_ns(batch[0][0]), **named)

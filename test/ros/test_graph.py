@@ -301,6 +301,24 @@ def test_every_layout_is_the_same_graph_and_reproduces_offline(domain, probe, la
     assert_no_node_left(domain)
 
 
+@pytest.mark.parametrize('batch,compensation', [(7, False), (10, True)])
+def test_batched_truth_and_reference_reproduce_offline(domain, batch, compensation):
+    """evaluation_batch: truth and reference in messages of several points (the last
+    batch partial with 7), every sample scored - the same numbers as offline."""
+    sc = Scenario(duration_s=2.0, settle_s=1.0, evaluation_batch=batch,
+                  delay_compensation=compensation, command_delay_steps=int(compensation))
+    m = run_graph(sc, domain_id=domain, progress=False, layout='servo')
+    off, _ = simulate(sc)
+    assert 'failure' not in m, (m.get('failure'), m.get('logs'))
+    assert m['samples_missing'] == 0 and m['samples_recorded'] == off['samples_scored'] + 1000
+    # none filled in (with compensation no command answers sample 0: its reference
+    # is the one the scoring fills in, batched or not)
+    assert m['reference_samples'] == m['samples_recorded'] - sc.lead
+    for key in ('position_error_rms_arcsec', 'position_error_max_arcsec', 'voltage_rms'):
+        assert m[key] == off[key], key
+    assert_no_node_left(domain)
+
+
 def test_compensation_over_two_samples_in_the_graph_reproduces_offline(domain):
     """delay_compensation_steps = 2 with two samples of command delay: the observer
     predicts over the voltages already sent, the graph equals the offline loop."""
