@@ -193,10 +193,14 @@ class ObserverNode(Node):
             take_all(sub)
 
     def _publish_for_tools(self, ns, ests):
-        """Behind the state: the acceleration and the disturbance for plotting tools."""
+        """Behind the state: the acceleration and the disturbance, each while a reader
+        is matched (a publication without one costs ~20 us here and reaches no one)."""
         w = self.wire
-        self.pub_acc.publish(w.angular_vector(w.ACCEL, ns, [e.acceleration for e in ests]))
-        self.pub_dist.publish(w.angular_vector(w.WRENCH, ns, [e.disturbance for e in ests]))
+        if self.pub_acc.get_subscription_count():
+            self.pub_acc.publish(w.angular_vector(w.ACCEL, ns, [e.acceleration for e in ests]))
+        if self.pub_dist.get_subscription_count():
+            self.pub_dist.publish(w.angular_vector(w.WRENCH, ns,
+                                                   [e.disturbance for e in ests]))
 
     def _publish_diagnostics(self):
         p = self.path

@@ -231,7 +231,8 @@ class PlantNode(Node):
         self.pub_app.publish(self.wire.voltages(self.sclock.stamp_ns(k), volts))
 
     def _publish_clock(self, k):
-        if k % self.sc.clock_every == 0:
+        """Every clock_every samples, while a reader is matched."""
+        if k % self.sc.clock_every == 0 and self.pub_clock.get_subscription_count():
             self.pub_clock.publish(self.wire.CLOCK.pack(self.sclock.stamp_ns(k)))
 
     def _note_latency(self, idx, info):

@@ -37,6 +37,10 @@ def test_mcap_has_every_topic_with_counts_and_values(tmp_path, domain):
     for key in ('encoder', 'truth', 'observer_state', 'drive_voltage', 'reference',
                 'applied_voltage'):
         assert sorted(per_topic[TOPICS[key]]) == list(range(n)), key
+    # published while a reader is matched (the recorder joined before the start; its
+    # own match may reach the observer a moment later)
+    for key in ('observer_acceleration', 'observer_disturbance'):
+        assert set(range(50, n)) <= set(per_topic[TOPICS[key]]), key
     ref = make_reference(sc)
     for k in (0, 137, 999):
         r = per_topic[TOPICS['reference']][k].points[0]
