@@ -22,7 +22,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ..core.config import CONTROLLER
 from ..core.loop.axes import Joined
 from ..core.loop.control import ControlPath
-from .diagnostics import HopLatency, RateMeter, Trace, publish_status
+from .diagnostics import HopLatency, LoopLog, RateMeter, Trace, publish_status
 from .wire import TrajectoryBatch, Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
@@ -59,6 +59,7 @@ class ControllerNode(Node):
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/observer/state publish -> take
         self.trace = Trace('controller')
+        self.log = LoopLog(self)
         self.pub_cmd = self.create_publisher(Vector3Stamped, TOPICS['drive_voltage'],
                                              PUB_QOS)
         self.pub_ref = self.create_publisher(JointTrajectory, TOPICS['reference'], PUB_QOS)
@@ -204,13 +205,14 @@ class ControllerNode(Node):
             self._degraded = degraded
             w = self.path.watch
             if degraded:
-                self.get_logger().warn(f'observer estimate stale at sample {w.entry_k}: '
-                                       f'degraded law {self.sc.degraded_law!r}')
+                self.log('watch', 'warning', f'observer estimate stale at sample '
+                         f'{w.entry_k}: degraded law {self.sc.degraded_law!r}')
             else:
-                self.get_logger().info('observer estimates fresh again at sample '
-                                       f"{self.path.stats['recovered_at_sample']}: nominal law")
+                self.log('watch', 'info', 'observer estimates fresh again at sample '
+                         f"{self.path.stats['recovered_at_sample']}: nominal law")
 
     def _publish_diagnostics(self):
+        self.log.flush()
         if self.ref_batch.pending and time.monotonic() - self._ref_added > FLUSH_IDLE_S:
             self._flush_reference()          # no sample came for a while: send what waits
         p, w = self.path, self.path.watch

@@ -161,3 +161,48 @@ class Trace:
             path = os.path.join(self.dir, f'{self.name}-{os.getpid()}.json')
             with open(path, 'w', encoding='utf-8') as fh:
                 json.dump(self.events, fh)
+
+
+class LoopLog:
+    """Log messages of the sample path: sent behind the critical output (the node's
+    ``later``; an rclpy log call costs ~0.6 ms of CPU here, it inspects the caller's
+    frame) and at most one of a kind per ``every_s``. One held back in between is
+    sent by :meth:`flush` (the node's 1 Hz status) once that time has passed,
+    with how many were held: the newest state is always logged."""
+
+    def __init__(self, node, every_s=1.0, clock=time.monotonic):
+        self.node, self.every_s, self.clock = node, every_s, clock
+        self._sent = {}                      # kind -> when its last message went out
+        self._held = {}                      # kind -> (level, text, how many held)
+
+    def __call__(self, kind, level, text):
+        """``level``: 'info', 'warning' or 'error'."""
+        now = self.clock()
+        if now - self._sent.get(kind, -float('inf')) < self.every_s:
+            held = self._held.get(kind, (None, None, 0))[2]
+            self._held[kind] = (level, text, held + 1)
+            return
+        self._send(kind, level, text, now)
+
+    def flush(self):
+        """Send what was held back, once its kind's interval has passed."""
+        now = self.clock()
+        for kind, (level, text, n) in list(self._held.items()):
+            if now - self._sent[kind] >= self.every_s:
+                self._send(kind, level, f'{text} (the newest of {n} held back)', now)
+
+    def _send(self, kind, level, text, now):
+        self._sent[kind] = now
+        self._held.pop(kind, None)
+        logger = self.node.get_logger()
+        self.node.later.append(lambda: _emit(logger, level, text))
+
+
+def _emit(logger, level, text):
+    """One call site per severity: rclpy refuses a call site that changes it."""
+    if level == 'info':
+        logger.info(text)
+    elif level == 'warning':
+        logger.warning(text)
+    else:
+        logger.error(text)

@@ -30,7 +30,7 @@ from ..core.config import OBSERVER
 from ..core.loop.axes import Joined
 from ..core.loop.estimation import EstimationPath
 from ..core.loop.inputs import finite
-from .diagnostics import HopLatency, RateMeter, Trace, publish_status
+from .diagnostics import HopLatency, LoopLog, RateMeter, Trace, publish_status
 from .wire import Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
@@ -64,6 +64,7 @@ class ObserverNode(Node):
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/encoder publish -> take
         self.trace = Trace('observer')
+        self.log = LoopLog(self)
         self.pub_state = self.create_publisher(JointTrajectory, TOPICS['observer_state'],
                                                PUB_QOS)
         self.pub_acc = self.create_publisher(AccelStamped, TOPICS['observer_acceleration'],
@@ -171,8 +172,8 @@ class ObserverNode(Node):
         do."""
         if self.path.stats['resyncs'] != self._resyncs:
             self._resyncs = self.path.stats['resyncs']
-            self.get_logger().warn('a voltage can no longer come: estimate restarted at '
-                                   f'sample {self.path.last_idx}')
+            self.log('resync', 'warning', 'a voltage can no longer come: estimate '
+                     f'restarted at sample {self.path.last_idx}')
         sc, w = self.sclock, self.wire
         for idx, outs in self.join.add(outputs):
             if self.first_sample is None:
@@ -203,6 +204,7 @@ class ObserverNode(Node):
                                                    [e.disturbance for e in ests]))
 
     def _publish_diagnostics(self):
+        self.log.flush()
         p = self.path
         values = dict(self._stats(), injected_encoder_losses=p.link.dropped,
                       loop_rate_hz=self.rate_meter.rate(p.stats['samples']),

@@ -30,7 +30,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ..core.config import PLANT, ConfigError
 from ..core.loop.checkpoint import load_checkpoint, save_checkpoint, snapshot
 from ..core.loop.drive import DrivePath
-from .diagnostics import HopLatency, LatencyWindow, Trace, publish_status
+from .diagnostics import HopLatency, LatencyWindow, LoopLog, Trace, publish_status
 from .wire import TrajectoryBatch, Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
@@ -68,6 +68,7 @@ class PlantNode(Node):
         self.latency = LatencyWindow()       # encoder publish -> command, per sample [us]
         self.hop = HopLatency()              # /mount/drive_voltage publish -> take
         self.trace = Trace('plant')
+        self.log = LoopLog(self)
         self.wall = [None, None]             # run start, end (monotonic s)
         self._progress = (0, time.monotonic())
         self._graph_mark = None
@@ -352,8 +353,8 @@ class PlantNode(Node):
         self._take_commands(k)               # what came by the tick's due time
         ticks = [d.tick() for d in self.drives]
         if ticks[0][1]:
-            self.get_logger().warn(f'no command for {self.sc.command_timeout_periods} '
-                                   'samples: safe state (0 V)')
+            self.log('safe_state', 'warning', f'no command for '
+                     f'{self.sc.command_timeout_periods} samples: safe state (0 V)')
         volts = [u for u, _ in ticks]
         self._publish_applied(k, volts)
         for d, u in zip(self.drives, volts):
@@ -380,6 +381,7 @@ class PlantNode(Node):
         self._publish_diagnostics()
 
     def _publish_diagnostics(self):
+        self.log.flush()
         drive, now = self.drive, time.monotonic()
         run_s = ((self.wall[1] or now) - self.wall[0]) if self.wall[0] else 0.0
         values = dict(mode=self.sc.mode, sample=drive.k, sim_time_s=drive.k * drive.ts,

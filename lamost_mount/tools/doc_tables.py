@@ -25,16 +25,20 @@ TOPIC_ROWS = (
      "one point for 'azimuth': positions θ̂ [rad], velocities θ̂' [rad/s], accelerations "
      "θ̂'' [rad/s²], effort d̂ disturbance at the motor shaft [N·m], time_from_start: age "
      "of the estimate (time since the observer started or restarted it) [s]"),
-    ('observer_acceleration', 'observer → (tools)', "accel.angular.z: θ̂'' [rad/s²]"),
+    ('observer_acceleration', 'observer → (tools)',
+     "accel.angular.z: θ̂'' [rad/s²]; published while a reader is matched"),
     ('observer_disturbance', 'observer → (tools)',
-     'wrench.torque.z: d̂, total disturbance at the motor shaft [N·m]'),
+     'wrench.torque.z: d̂, total disturbance at the motor shaft [N·m]; published while a '
+     'reader is matched'),
     ('reference', 'controller → recorder',
-     "positions k(t) [rad], velocities k'(t) [rad/s], accelerations k''(t) [rad/s²]"),
+     "positions k(t) [rad], velocities k'(t) [rad/s], accelerations k''(t) [rad/s²]; "
+     'evaluation_batch points per message (point i: the sample at the stamp + '
+     'time_from_start)'),
     ('truth', 'plant → recorder (evaluation only)',
      "true θ [rad], θ' [rad/s], θ'' [rad/s²], effort d = (friction + wind)/N + cogging "
-     "[N·m, motor shaft]"),
+     "[N·m, motor shaft]; evaluation_batch points per message, as the reference"),
     ('clock', 'plant → tools (nodes with use_sim_time)',
-     'simulated time t_k = k / rate_hz'),
+     'simulated time t_k = k / rate_hz; published while a reader is matched'),
     ('diagnostics', 'every node', 'rates, counts of refused/late/missed inputs, errors'),
     ('start', 'launcher → plant (with start_gate)',
      "the go of a launched run, once the launcher's recorder has matched every writer"),
