@@ -15,6 +15,7 @@ import json
 import time
 
 import numpy as np
+import yaml
 
 from lamost_mount.tools.cli import machine
 from lamost_mount.tools.graph import run_graph
@@ -42,11 +43,17 @@ def main():
                     help="servo, container or processes (default: the launcher's realtime "
                          'default - servo with SCHED_FIFO where permitted, else container)')
     ap.add_argument('--delay-compensation', type=int, default=0, metavar='D')
+    ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                    help='any other parameter (YAML value syntax), repeatable')
     args = ap.parse_args()
-    print(f'# {machine()}, {time.strftime("%Y-%m-%d")}, layout {args.layout or "default"}',
+    print(f'# {machine()}, {time.strftime("%Y-%m-%d")}, layout {args.layout or "default"}'
+          + ''.join(f', {item}' for item in args.set),
           flush=True)
     sc = Scenario(mode='realtime', rate_hz=args.rate, duration_s=args.duration,
                   settle_s=min(5.0, args.duration / 2))
+    if args.set:
+        sc = sc.replace(**{k: yaml.safe_load(v) for k, v in
+                           (item.split('=', 1) for item in args.set)})
     if args.delay_compensation:
         sc = sc.replace(delay_compensation=True,
                         delay_compensation_steps=args.delay_compensation)
@@ -77,7 +84,7 @@ def main():
                           if v is not None), flush=True)
 
     m = run_graph(sc, progress=False, monitor=monitor, layout=args.layout)
-    out = {'rows': rows, 'duration_s': args.duration, 'rate_hz': args.rate,
+    out = {'rows': rows, 'duration_s': args.duration, 'rate_hz': args.rate, 'set': args.set,
            'layout': m.get('layout', args.layout), 'machine': machine(),
            'date': time.strftime('%Y-%m-%d'),
            'rms_arcsec': m.get('position_error_rms_arcsec'),
