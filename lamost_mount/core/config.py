@@ -550,6 +550,11 @@ class Scenario:
         return 1.0 / self.rate_hz
 
     @property
+    def n_steps(self):
+        """Samples in a run."""
+        return int(round(self.duration_s * self.rate_hz))
+
+    @property
     def lead(self):
         """Samples from an encoder sample to the stamp of what answers it: the
         estimate and the command of sample k are stamped k + lead (the time they are

@@ -141,7 +141,6 @@ class Template:
     def __init__(self, layout, joints=(JOINT,), points=1):
         w = Writer()
         self.joints = tuple(joints)
-        self.points = points
         if points == 1:
             LAYOUTS[layout](w, self.joints)
         else:
@@ -207,16 +206,16 @@ class Template:
             return off[i] if isinstance(off, list) else off
         return [[at(n, i) for n in names] for i in range(len(self.joints))]
 
-    def read_many(self, datas, offsets, age=False):
-        """Many messages at once: (matched, stamps_ns, values). ``matched`` is a bool
-        array (the message has this layout, as :meth:`matches`), ``stamps_ns`` an
-        int64 array and ``values`` a float array of shape (len(datas), *shape of
-        ``offsets``) - the float64 at each offset (0.0 where it is None); both are
-        0 where not matched. With ``age``, also the time_from_start [ns] of each
-        (an int64 array)."""
+    def read_many(self, datas, offsets):
+        """Many messages at once: (matched, stamps_ns, values, ages_ns). ``matched`` is
+        a bool array (the message has this layout, as :meth:`matches`), ``stamps_ns``
+        an int64 array, ``values`` a float array of shape (len(datas), rows, columns
+        of ``offsets``) - the float64 at each offset (0.0 where it is None) - and
+        ``ages_ns`` the time_from_start of a trajectory layout (else 0); all 0 where
+        not matched."""
         n = len(datas)
         flat = [o for row in offsets for o in row]
-        shape = (n, *np.shape(np.array(offsets, dtype=object)))
+        shape = (n, len(offsets), len(offsets[0]))
         matched = np.zeros(n, bool)
         stamps = np.zeros(n, np.int64)
         ages = np.zeros(n, np.int64)
@@ -235,15 +234,13 @@ class Template:
             o = self.offsets
             stamps[rows] = (_column(arr, o['sec'], '<i4').astype(np.int64) * 1_000_000_000
                             + _column(arr, o['nanosec'], '<u4'))
-            if age:
+            if 'age_sec' in o:
                 ages[rows] = (_column(arr, o['age_sec'], '<i4').astype(np.int64)
                               * 1_000_000_000 + _column(arr, o['age_nanosec'], '<u4'))
             for k, off in enumerate(flat):
                 if off is not None:
                     values[rows, k] = _column(arr, off, '<f8')
-        if age:
-            return matched, stamps, values.reshape(shape), ages
-        return matched, stamps, values.reshape(shape)
+        return matched, stamps, values.reshape(shape), ages
 
     def age_ns(self, data):
         sec, nsec = struct.unpack_from('<iI', data, self.offsets['age_sec'])

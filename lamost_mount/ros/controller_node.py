@@ -53,7 +53,7 @@ class ControllerNode(Node):
         self.wire = Wire(sc.axis_names)
         self.ref_batch = TrajectoryBatch(self.wire, 'reference', sc.evaluation_batch,
                                          self.sclock)
-        self._last_index = int(round(sc.duration_s * sc.rate_hz)) - 1
+        self._last_index = sc.n_steps - 1
         self._ref_added = 0.0                # monotonic time of the newest reference
         self.first_sample = None             # first sample this process published
         self.rate_meter = RateMeter()

@@ -209,11 +209,14 @@ class PlantNode(Node):
             velocity=[x.velocity for x in s]))
         self.trace('encoder_out', k)
 
+    @staticmethod
+    def _truth_values(truths):
+        return [(t.theta, t.omega, t.accel, t.disturbance) for t in truths]
+
     def _send_truth(self, k, truths):
         """The truth of sample k: in its batch (evaluation_batch), sent when that is
         complete."""
-        for data in self.truth_batch.add(k, [(t.theta, t.omega, t.accel, t.disturbance)
-                                             for t in truths]):
+        for data in self.truth_batch.add(k, self._truth_values(truths)):
             self.pub_truth.publish(data)
 
     def _flush_truth(self):
@@ -223,10 +226,7 @@ class PlantNode(Node):
 
     def _resend_truth(self, k, truths):
         """The truth of sample k again, on its own (lockstep's watchdog)."""
-        self.pub_truth.publish(self.wire.TRAJECTORY.pack(
-            self.sclock.stamp_ns(k), position=[t.theta for t in truths],
-            velocity=[t.omega for t in truths], acceleration=[t.accel for t in truths],
-            effort=[t.disturbance for t in truths], age_ns=0))
+        self.pub_truth.publish(self.truth_batch.message(((k, self._truth_values(truths)),)))
 
     def _publish_applied(self, k, volts):
         self.pub_app.publish(self.wire.voltages(self.sclock.stamp_ns(k), volts))

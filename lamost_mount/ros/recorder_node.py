@@ -78,11 +78,9 @@ def decode(key, datas, layout, joints, sclock):
     ``key``: the one-point messages of our layout (``layout``: an entry of layouts)
     read at their fixed offsets all at once, any other deserialised."""
     tmpl, offsets = layout
+    matched, stamps, values, ages = tmpl.read_many(datas, offsets)
     if key in SPREAD:
-        matched, stamps, values, ages = tmpl.read_many(datas, offsets, age=True)
         stamps = stamps + ages
-    else:
-        matched, stamps, values = tmpl.read_many(datas, offsets)
     index = np.rint(stamps * sclock.rate / 1e9).astype(int).tolist()
     rows = [tuple(map(tuple, v)) for v in values.tolist()]
     out = []
@@ -105,6 +103,11 @@ class RecorderNode(Node):
         self._decoded = {key: [] for key in RECORDED}   # what _samples decoded
         self._consumed = dict.fromkeys(RECORDED, 0)     # of raw[key], so far
         self.layouts = layouts(self.joints)
+        truth = self.layouts['truth'][0]
+        #: where a truth message of our layout counts its points, and what precedes it
+        self._points_at = truth.offsets['points_at']
+        self._truth_prefix = [(a, b, truth.template[a:b]) for a, b in truth.fixed
+                              if b <= self._points_at]
         self.lock = threading.Lock()
         self.diagnostics = {}
         self.diagnostics_at = {}         # node status name -> monotonic receipt time
@@ -148,9 +151,8 @@ class RecorderNode(Node):
             little = data[1] & 1
             sec, nsec = struct.unpack_from('<iI' if little else '>iI', data, 4)
             k = self.sclock.index(_Stamp(sec, nsec))
-            t = self.layouts['truth'][0]
-            at = t.offsets['points_at']
-            ours = all(data[a:b] == t.template[a:b] for a, b in t.fixed if b <= at)
+            at = self._points_at
+            ours = all(data[a:b] == want for a, b, want in self._truth_prefix)
             n = struct.unpack_from('<I', data, at)[0] if ours else 1
             self._truth_seen.update(range(k, k + max(1, n)))
         except (struct.error, IndexError):

@@ -29,7 +29,6 @@ class Wire:
         self.joints = tuple(joints)
         self.JOINT_STATE = Template('joint_state', joints)
         self.TRAJECTORY = Template('trajectory', joints)
-        self.REFERENCE = Template('reference', joints)
         self.VECTOR3 = Template('vector3_stamped', joints)
         self.ACCEL = Template('accel_stamped', joints)
         self.WRENCH = Template('wrench_stamped', joints)
@@ -94,12 +93,14 @@ class TrajectoryBatch:
     def __init__(self, wire, layout, size, sclock):
         self.wire, self.layout, self.size, self.sclock = wire, layout, int(size), sclock
         self.names = self.NAMES if layout == 'trajectory' else self.NAMES[:3]
-        self._templates = {}
+        self._layouts = {}                   # points -> (Template, keys of each point)
         self.pending = []                    # (sample, [per-joint tuple of self.names])
 
     def add(self, k, values):
         """Sample k (per joint, the numbers of ``names``); returns the messages (bytes)
         due now, in order."""
+        if self.size == 1:                   # nothing is ever pending
+            return [self.message(((k, values),))]
         out = []
         if self.pending and k != self.pending[-1][0] + 1:
             out.append(self.flush())
@@ -113,14 +114,26 @@ class TrajectoryBatch:
         if not self.pending:
             return None
         batch, self.pending = self.pending, []
-        n = len(batch)
-        t = self._templates.get(n)
-        if t is None:
-            t = self._templates[n] = Template(self.layout, self.wire.joints, points=n)
+        return self.message(batch)
+
+    def message(self, samples):
+        """The message of ``samples`` ([(sample, per-joint values)], consecutive)."""
+        t, keys = self._layout(len(samples))
         named = {}
-        for i, (_, values) in enumerate(batch):
-            at = f'@{i}' if i else ''
-            for j, name in enumerate(self.names):
-                named[name + at] = [v[j] for v in values]
-            named['age_ns' + at] = self.sclock.stamp_ns(i)
-        return t.pack(self.sclock.stamp_ns(batch[0][0]), **named)
+        for (_, values), (names, age_key, age_ns) in zip(samples, keys):
+            for j, name in enumerate(names):
+                named[name] = [v[j] for v in values]
+            named[age_key] = age_ns
+        return t.pack(self.sclock.stamp_ns(samples[0][0]), **named)
+
+    def _layout(self, n):
+        """The template of n points and, per point, the names of its numbers, of its
+        time_from_start and that time [ns] (made once per n)."""
+        got = self._layouts.get(n)
+        if got is None:
+            suffix = [f'@{i}' if i else '' for i in range(n)]
+            got = self._layouts[n] = (
+                Template(self.layout, self.wire.joints, points=n),
+                [([name + at for name in self.names], 'age_ns' + at, self.sclock.stamp_ns(i))
+                 for i, at in enumerate(suffix)])
+        return got

@@ -319,7 +319,7 @@ class GraphRun:
         self.respawn = respawn and self.layout != 'container'
         self.node_prefix = node_prefix
         self.domain = pick_domain_id(domain_id)
-        self.n_steps = int(round(sc.duration_s * sc.rate_hz))
+        self.n_steps = sc.n_steps
         self.timeout_s = timeout_s if timeout_s is not None else 60.0 + sc.duration_s * (
             20.0 if sc.mode == 'lockstep' else 1.5)
         self.own_logs = log_dir is None

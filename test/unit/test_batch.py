@@ -8,6 +8,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from lamost_mount.core.config import ConfigError, Scenario
+from lamost_mount.ros.cdr import Template
 from lamost_mount.ros.messages import SampleClock
 from lamost_mount.ros.recorder_node import decode, layouts
 from lamost_mount.ros.wire import TrajectoryBatch, Wire
@@ -35,8 +36,8 @@ def test_one_sample_per_message_is_the_unbatched_message():
                                      acceleration=3.0, effort=4.0, age_ns=0)
     r = TrajectoryBatch(w, 'reference', 1, CLOCK)
     (data,) = r.add(5, [(1.0, 2.0, 3.0)])
-    assert data == w.REFERENCE.pack(CLOCK.stamp_ns(5), position=1.0, velocity=2.0,
-                                    acceleration=3.0)
+    assert data == Template('reference').pack(CLOCK.stamp_ns(5), position=1.0, velocity=2.0,
+                                              acceleration=3.0)
     assert b.flush() is None and r.pending == []
 
 

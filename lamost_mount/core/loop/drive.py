@@ -47,7 +47,7 @@ class DrivePath:
         self.ts = sc.ts
         self.plant = MountPlant.from_scenario(sc)
         self.encoder = Encoder.from_scenario(sc)
-        self.n_steps = int(round(sc.duration_s * sc.rate_hz))
+        self.n_steps = sc.n_steps
         self.realtime = (timing or sc.mode) == 'realtime'
         self.k = 0
         # the command path: a command answering sample k acts over [t_k+D, t_k+D+1),
