@@ -96,18 +96,24 @@ def take_all(sub, most=TAKE_AT_ONCE):
 class Runtime:
     """Runs the callbacks of some nodes, one thread (see the module doc).
 
-    Each round: take what is already queued on the subscriptions (no wait: an
-    intra-process message, or one that came while a callback ran, is taken at
-    once); if none, run the nodes' deferred work (``node.later``: callables a
-    node queues behind its critical output; also when LATER_BACKLOG of them
-    are queued, so a process that is never idle still publishes them); only
-    then wait on the wait set until a message, a timer or the next deadline.
-    Parameter services are served from a second wait set every SERVICES_S
-    (their latency does not matter, their cost in every wait does)."""
+    Each round: take what is already queued on the subscriptions whose topic a
+    node of this process publishes (no wait: an intra-process message is taken
+    at once), with ``poll_all`` on all of them (lockstep: the loop is a chain,
+    the next message often comes while a callback runs). In realtime polling
+    the others would mostly find nothing, and an empty take costs about a
+    quarter of a wait: what came from another process while a callback ran ends
+    the next wait at once. If nothing was taken, run the nodes' deferred
+    work (``node.later``: callables a node queues behind its critical output;
+    also when LATER_BACKLOG of them are queued, so a process that is never idle
+    still publishes them); only then wait on the wait set until a message, a
+    timer or the next deadline. Parameter services are served from a second
+    wait set every SERVICES_S (their latency does not matter, their cost in
+    every wait does)."""
 
     def __init__(self, nodes, context, take_at_once=TAKE_AT_ONCE, busy_poll=False,
-                 guard=None):
+                 guard=None, poll_all=False):
         self.nodes = list(nodes)
+        self.poll_all = poll_all
         #: scheduling.FifoGuard: SCHED_FIFO only while the loop keeps up
         self.guard = guard
         self.context = context
@@ -117,6 +123,7 @@ class Runtime:
         self._shape = None
         self._ws = self._ws_services = None
         self._subs, self._timers, self._services = [], [], []
+        self._polled = []
         self._services_at = 0
 
     def invalidate(self):
@@ -126,13 +133,15 @@ class Runtime:
 
     def _refresh(self):
         """(Re)build the wait sets when the nodes' entities changed."""
-        shape = tuple((len(n._subscriptions), len(n._timers), len(n._services))
-                      for n in self.nodes)
+        shape = tuple((len(n._subscriptions), len(n._timers), len(n._services),
+                       len(n._publishers)) for n in self.nodes)
         if shape == self._shape:
             return
         self._shape = shape
         self._subs = [s for n in self.nodes for s in n.subscriptions
                       if s not in getattr(n, 'passive_subscriptions', ())]
+        published = {p.topic_name for n in self.nodes for p in n.publishers}
+        self._polled = [s for s in self._subs if self.poll_all or s.topic_name in published]
         self._timers = [t for n in self.nodes for t in n.timers]
         self._services = [s for n in self.nodes for s in n.services]
         self._ws = _rclpy.WaitSet(len(self._subs), 0, len(self._timers), 0, 0, 0,
@@ -145,9 +154,10 @@ class Runtime:
                 if d is not None]
 
     def _poll(self):
-        """Take what is queued, without waiting; True if anything was."""
+        """Take what is queued on the polled subscriptions, without waiting; True if
+        anything was."""
         took = 0
-        for sub in self._subs:
+        for sub in self._polled:
             took += take_all(sub, self.take_at_once)
         return took > 0
 
@@ -247,9 +257,11 @@ def run_nodes(factories, args=None, name='node'):
         # what start-up built lives as long as the process: out of the collector's
         # sight, so that a full collection does not stall the loop (~0.1 s here)
         gc.freeze()
+        lockstep = any(getattr(getattr(n, 'sc', None), 'mode', None) == 'lockstep'
+                       for n in nodes)
         Runtime(nodes, rclpy.get_default_context(),
                 busy_poll=applied['busy_poll'] == 'on',
-                guard=scheduling.FifoGuard(name)).spin(stop)
+                guard=scheduling.FifoGuard(name), poll_all=lockstep).spin(stop)
     except ConfigError as exc:
         print(f'[{name}] refused configuration: {exc}', file=sys.stderr, flush=True)
         code = 2

@@ -1,0 +1,86 @@
+"""The node runtime's rounds: a message a node of the process publishes is taken
+in the same round, without a wait; one from elsewhere ends the wait."""
+import time
+
+import pytest
+from std_msgs.msg import Int32
+
+from conftest import fresh_domain
+
+
+@pytest.fixture
+def context():
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def _node(ctx, name):
+    from rclpy.node import Node
+    return Node(name, context=ctx)
+
+
+def test_polls_only_topics_published_in_the_process(context):
+    """The pre-wait poll covers the subscriptions a node of this process publishes
+    to; a subscription to a topic published elsewhere is left to the wait set."""
+    from lamost_mount.ros.runtime import Runtime
+    a, b = _node(context, 'talker'), _node(context, 'listener')
+    got = {'inner': [], 'outer': []}
+    pub = a.create_publisher(Int32, 'inner', 10)
+    inner = b.create_subscription(Int32, 'inner', got['inner'].append, 10)
+    outer = b.create_subscription(Int32, 'outer', got['outer'].append, 10)
+    rt = Runtime([a, b], context)
+    rt._refresh()
+    assert rt._polled == [inner]
+    assert set(rt._subs) == {inner, outer}
+    every = Runtime([a, b], context, poll_all=True)     # lockstep polls them all
+    every._refresh()
+    assert set(every._polled) == {inner, outer}
+    # a message from a node of the process is taken by the next round's poll
+    for _ in range(50):
+        if pub.get_subscription_count():
+            break
+        rt.spin_once(0.02)
+    pub.publish(Int32(data=7))
+    t0 = time.monotonic()
+    while not got['inner'] and time.monotonic() - t0 < 5.0:
+        rt.spin_once(0.05)
+    assert [m.data for m in got['inner']] == [7]
+    for n in (a, b):
+        n.destroy_node()
+
+
+def test_a_message_from_another_process_ends_the_wait(context):
+    """A message from another participant (not polled) is taken when it comes: the
+    wait set wakes for it long before the round's maximum wait."""
+    import rclpy
+    from lamost_mount.ros.runtime import Runtime
+    other = rclpy.Context()
+    rclpy.init(context=other, domain_id=context.get_domain_id())
+    try:
+        sender = _node(other, 'sender')
+        pub = sender.create_publisher(Int32, 'outer', 10)
+        b = _node(context, 'listener')
+        got = []
+        b.create_subscription(Int32, 'outer', lambda m: got.append(time.monotonic()), 10)
+        rt = Runtime([b], context)
+        t0 = time.monotonic()
+        while not pub.get_subscription_count() and time.monotonic() - t0 < 10.0:
+            rt.spin_once(0.02)
+        assert pub.get_subscription_count() == 1
+        rt._refresh()
+        assert rt._polled == []
+        for _ in range(3):                  # a just-matched reader may miss one
+            sent = time.monotonic()
+            pub.publish(Int32(data=1))
+            rt.spin_once(20.0)              # returns when the message came
+            if got:
+                break
+        assert got, 'the wait ended without the message'
+        assert time.monotonic() - sent < 15.0, 'the wait ran to its end'
+        b.destroy_node()
+        sender.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=other)
