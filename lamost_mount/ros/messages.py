@@ -4,12 +4,16 @@ Every data topic is stamped with the time of the encoder sample it derives from
 (t_k = k / rate_hz, the plant's /clock); with delay compensation the observer's
 outputs and the command are stamped t_k+1 (the time they are for). A
 JointTrajectory here holds one point for the run's joints ('azimuth'; with two
-axes 'azimuth', 'altitude', one array entry each): positions [rad],
+axes 'azimuth', 'altitude', one array entry each; on /mount/truth and
+/mount/reference up to evaluation_batch points, point i the sample at the
+stamp + time_from_start): positions [rad],
 velocities [rad/s], accelerations [rad/s^2], effort = disturbance torque at the
 motor shaft [N*m]; on /mount/observer/state, time_from_start is the age of the
 estimate (time since the observer started or restarted it). docs/topics.md
 lists them all.
 """
+import numpy as np
+
 from ..core.loop.inputs import finite
 
 JOINT = 'azimuth'                    # the joint of the paper's (single-axis) scenario
@@ -78,6 +82,10 @@ class SampleClock:
     def index_ns(self, ns):
         """Sample index of a time in nanoseconds."""
         return int(round(ns * self.rate / 1e9))
+
+    def indices_ns(self, ns):
+        """Sample indices of an array of times in nanoseconds (index_ns of each)."""
+        return np.rint(ns * self.rate / 1e9).astype(int)
 
     def to_msg(self, k, stamp):
         stamp.sec, stamp.nanosec = divmod(self.stamp_ns(k), 1_000_000_000)

@@ -81,7 +81,7 @@ def decode(key, datas, layout, joints, sclock):
     matched, stamps, values, ages = tmpl.read_many(datas, offsets)
     if key in SPREAD:
         stamps = stamps + ages
-    index = np.rint(stamps * sclock.rate / 1e9).astype(int).tolist()
+    index = sclock.indices_ns(stamps).tolist()
     rows = [tuple(map(tuple, v)) for v in values.tolist()]
     out = []
     for i, ok in enumerate(matched.tolist()):
