@@ -2,6 +2,7 @@
 """Soak run: the realtime graph for a long time; memory and late-command rate per interval.
 
     python bench/soak.py [--duration 600] [--rate 1000] [--interval 30] [--json out.json]
+    python bench/soak.py --empty [--duration 600] ...   # the machine's ceiling
 
 Every interval it reads each node's resident memory (/proc/PID/status VmRSS)
 and the plant's late / missed command counters (from /diagnostics) and
@@ -9,6 +10,12 @@ prints one row; at the end the growth of memory and of the late rate between
 the first and the second half of the run (linear fit slope per minute).
 The launcher's own recorder keeps every sample for scoring: its memory is
 not a node's and is not reported.
+
+With ``--empty`` it runs, instead of the graph, the empty loop over two processes
+(lamost_mount/tools/empty_loop.py: the servo layout's messages, nothing else) for
+the same duration, scheduled as the launcher schedules the servo layout in
+realtime (SCHED_FIFO where permitted, the CPU wake-up latency request), and
+prints its late share per interval: what the machine allows in that time.
 """
 import argparse
 import json
@@ -18,7 +25,9 @@ import numpy as np
 import yaml
 
 from lamost_mount.tools.cli import machine
-from lamost_mount.tools.graph import run_graph
+from lamost_mount.tools.empty_loop import measure
+from lamost_mount.tools.graph import (DEFAULT_CPU_LATENCY_US, DEFAULT_FIFO, fifo_permitted,
+                                      run_graph)
 from lamost_mount.core.config import Scenario
 
 
@@ -45,7 +54,11 @@ def main():
     ap.add_argument('--delay-compensation', type=int, default=0, metavar='D')
     ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                     help='any other parameter (YAML value syntax), repeatable')
+    ap.add_argument('--empty', action='store_true',
+                    help='the empty two-process loop instead of the graph (the ceiling)')
     args = ap.parse_args()
+    if args.empty:
+        return soak_empty(args)
     print(f'# {machine()}, {time.strftime("%Y-%m-%d")}, layout {args.layout or "default"}'
           + ''.join(f', {item}' for item in args.set),
           flush=True)
@@ -137,5 +150,34 @@ def main():
             fh.write('\n')
 
 
+def soak_empty(args):
+    """The empty two-process loop for the soak's duration: late share per interval."""
+    sched = DEFAULT_FIFO if fifo_permitted() else None
+    print(f'# {machine()}, {time.strftime("%Y-%m-%d %H:%M")}, empty loop over 2 processes, '
+          f'realtime {args.rate:g} Hz, {args.duration:g} s, SCHED_FIFO {sched or "none"}',
+          flush=True)
+    samples = int(round(args.duration * args.rate))
+    m = measure(2, 'realtime', args.rate, samples, sched=sched,
+                cpu_latency_us=DEFAULT_CPU_LATENCY_US, window_s=args.interval)
+    if m is None:
+        print('the empty loop failed (no figures)')
+        return 1
+    windows = m['late_windows_pct']
+    for i, pct in enumerate(windows):
+        print(f'{(i + 1) * args.interval:7.1f} s  late rate {pct:5.2f} %')
+    print(f"empty loop: late {m['late_pct']:.2f} %, windows {min(windows):.2f}-"
+          f"{max(windows):.2f} %, {sum(w <= 1.0 for w in windows)} of {len(windows)} at or "
+          f"below 1 %, latency median {m['latency_median_us']:.0f} us / p99 "
+          f"{m['latency_p99_us']:.0f} us, max {m['latency_max_us']:.0f} us")
+    if args.json:
+        out = dict(m, empty=True, duration_s=args.duration, rate_hz=args.rate,
+                   interval_s=args.interval, machine=machine(),
+                   date=time.strftime('%Y-%m-%d %H:%M'))
+        with open(args.json, 'w', encoding='utf-8') as fh:
+            json.dump(out, fh, indent=2)
+            fh.write('\n')
+    return 0
+
+
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())

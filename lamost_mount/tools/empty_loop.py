@@ -6,10 +6,13 @@ passes it to a *tail*, the tail answers the head. lockstep: the head publishes
 k+1 when the answer to k is back (samples per wall second); realtime: the head
 publishes sample k at origin + k / rate and counts a tick at which the answer to
 the previous sample is not back as late. Over three processes (as the 'processes'
-layout) or two (head | mid + tail in one process, as 'servo'). With
+layout) or two (head | mid + tail in one process, as 'servo'). Each process sets
+its scheduling as a node process does (ros/scheduling.py: the 1 ns timer slack
+always; ``--sched fifo:PRIO`` as the launcher's SCHED_FIFO). With
 ``--busy-poll`` the processes of the head and the mid poll their wait sets without
 sleeping, as the nodes' ``--busy-poll`` does (the tail of three processes sleeps:
-no more polling processes than two CPUs).
+no more polling processes than two CPUs). ``--window-s`` also reports the late
+share of each window of that length (bench/soak.py --empty: the ceiling of a soak).
 
     python -m lamost_mount.tools.empty_loop --processes 2 --mode lockstep --samples 5000
 
@@ -26,7 +29,7 @@ import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 
-from ..ros import wire
+from ..ros import scheduling, wire
 from ..ros.diagnostics import percentiles
 from ..ros.qos import LOCKSTEP_QOS, PUB_QOS
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
@@ -48,6 +51,7 @@ class Hop(Node):
         self.create_subscription(Vector3Stamped, LISTENS[role], self.on_message,
                                  LOCKSTEP_QOS, raw=True)
         self.k, self.answered, self.late, self.origin = 0, -1, 0, None
+        self.late_k = []                     # realtime: the ticks counted late
         self.t0 = self.t1 = None
         self.sent_ns, self.latency_us, self.tick_late_us = {}, [], []
 
@@ -80,6 +84,7 @@ class Hop(Node):
         self.tick_late_us.append((time.monotonic_ns() - self.deadline_ns()) / 1000.0)
         if self.k > 0 and self.answered < self.k - 1:
             self.late += 1
+            self.late_k.append(self.k)
         self.send()
 
     def start(self):
@@ -98,9 +103,27 @@ class Hop(Node):
 POLLING = ('head', 'mid')
 
 
-def run_roles(roles, mode, rate, samples, limit_s=120.0, busy_poll=False):
+def time_limit_s(rate, samples):
+    """How long a loop of ``samples`` at ``rate`` may take (lockstep may be slower
+    than real time) before it counts as failed."""
+    return 120.0 + 2.0 * samples / rate
+
+
+def late_windows(late_k, rate, samples, window_s):
+    """The late share [%] of each whole window of ``window_s`` seconds."""
+    n = max(1, int(round(rate * window_s)))
+    counts = [0] * (samples // n)
+    for k in late_k:
+        if k // n < len(counts):
+            counts[k // n] += 1
+    return [100.0 * c / n for c in counts]
+
+
+def run_roles(roles, mode, rate, samples, busy_poll=False, window_s=None):
     """One process of the loop: its roles until the head is done; the head's figures."""
     stop = StopRequest()
+    scheduling.apply(f'empty_{roles[0]}')        # before rclpy's threads: they inherit it
+    limit_s = time_limit_s(rate, samples)
     rclpy.init()
     hops = [Hop(r, mode, rate, samples) for r in roles]
     head = hops[0] if hops[0].role == 'head' else None
@@ -120,18 +143,24 @@ def run_roles(roles, mode, rate, samples, limit_s=120.0, busy_poll=False):
     if head is not None and head.t1 is not None:
         out = {'samples_per_s': head.k / max(head.t1 - head.t0, 1e-9),
                'late_pct': 100.0 * head.late / max(head.k - 1, 1), 'samples': head.k,
-               'busy_poll': rt.busy_poll,
+               'busy_poll': rt.busy_poll, 'sched': scheduling.APPLIED['sched'],
                **percentiles(head.latency_us, 'latency'),
                **percentiles(head.tick_late_us, 'tick_lateness')}
+        if window_s:
+            out['late_windows_pct'] = late_windows(head.late_k, rate, head.k, window_s)
     rclpy.try_shutdown()
     return out
 
 
 def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False,
-            busy_poll=False, cpu_latency_us=None):
+            busy_poll=False, cpu_latency_us=None, sched=None, window_s=None):
     """Run the loop over 2 or 3 processes (``busy_poll``: those of POLLING poll;
-    ``cpu_latency_us``: the CPU wake-up latency held meanwhile, ros/scheduling.py);
-    the head's figures (None if it failed or ``stop()`` said so)."""
+    ``cpu_latency_us``: the CPU wake-up latency held meanwhile; ``sched``:
+    'fifo:PRIO' for every process, ros/scheduling.py; ``window_s``: also the late
+    share per window); the head's figures (None if it failed or ``stop()`` said so)."""
+    if busy_poll and sched not in (None, 'none'):
+        raise ValueError('busy_poll with sched fifo is refused: a polling SCHED_FIFO '
+                         'thread leaves its CPU to nothing else')
     latency, note = CpuLatency(), 'none'
     if cpu_latency_us is not None:
         try:
@@ -142,7 +171,7 @@ def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False,
             print(f'empty loop: CPU wake-up latency {cpu_latency_us} us refused '
                   f'({exc.strerror}): measured without it', file=sys.stderr)
     try:
-        out = _measure(processes, mode, rate, samples, stop, busy_poll)
+        out = _measure(processes, mode, rate, samples, stop, busy_poll, sched, window_s)
     finally:
         latency.release()
     if out is not None:
@@ -150,20 +179,24 @@ def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False,
     return out
 
 
-def _measure(processes, mode, rate, samples, stop, busy_poll):
+def _measure(processes, mode, rate, samples, stop, busy_poll, sched, window_s):
     env = dict(os.environ, **{PARENT_ENV: str(os.getpid())})
+    env.pop(scheduling.SCHED_ENV, None)
+    if sched not in (None, 'none'):
+        env[scheduling.SCHED_ENV] = scheduling.parse_sched(sched)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if 'ROS_DOMAIN_ID' not in os.environ:
         env['ROS_DOMAIN_ID'] = str(180 + os.getpid() % 50)
     procs = [subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.empty_loop',
                                '--roles', ','.join(roles), '--mode', mode, '--rate', str(rate),
                                '--samples', str(samples),
+                               *(['--window-s', str(window_s)] if window_s else []),
                                *(['--busy-poll'] if busy_poll and roles[0] in POLLING else [])],
                               env=env, stdout=subprocess.PIPE, text=True)
              for roles in SPLITS[processes]]
     out = ''
     try:
-        end = time.monotonic() + 180.0
+        end = time.monotonic() + time_limit_s(rate, samples) + 60.0
         while procs[0].poll() is None and time.monotonic() < end and not stop():
             time.sleep(0.05)
         if procs[0].poll() is not None:
@@ -189,13 +222,31 @@ def main(argv=None):
     ap.add_argument('--cpu-latency-us', type=int, metavar='US',
                     help='hold this CPU wake-up latency while the loop runs (as the '
                          "launcher's --cpu-latency-us; default: no request)")
+    ap.add_argument('--sched', default='none', metavar='none|fifo:PRIO',
+                    help="SCHED_FIFO for every process of the loop, as the launcher's "
+                         '--sched (warned and ignored where refused); default none')
+    ap.add_argument('--window-s', type=float, metavar='S',
+                    help='realtime: also the late share of each window of S seconds')
     args = ap.parse_args(argv)
     if args.roles:
         print(json.dumps(run_roles(args.roles.split(','), args.mode, args.rate, args.samples,
-                                   busy_poll=args.busy_poll)), flush=True)
+                                   busy_poll=args.busy_poll, window_s=args.window_s)),
+              flush=True)
         return 0
+    try:
+        sched = scheduling.parse_sched(args.sched)
+    except ValueError as exc:
+        ap.error(str(exc))
+    if sched == 'auto':
+        ap.error("sched: 'auto' is the launcher's; give none or fifo:PRIO")
+    if args.busy_poll and sched != 'none':
+        ap.error('--busy-poll with --sched fifo is refused (a polling SCHED_FIFO thread '
+                 'leaves its CPU to nothing else)')
+    if args.window_s is not None and not args.window_s > 0:
+        ap.error(f'window-s must be a number above 0, got {args.window_s}')
     print(json.dumps(measure(args.processes, args.mode, args.rate, args.samples,
-                             busy_poll=args.busy_poll, cpu_latency_us=args.cpu_latency_us)))
+                             busy_poll=args.busy_poll, cpu_latency_us=args.cpu_latency_us,
+                             sched=sched, window_s=args.window_s)))
     return 0
 
 

@@ -212,3 +212,33 @@ def test_empty_loop_runs_its_samples_over_two_processes(domain, busy_poll):
     assert figures['cpu_latency_us'] == ('none' if not busy_poll else
                                          '0' if granted else 'refused')
     assert figures['samples_per_s'] > 0 and figures['latency_median_us'] > 0
+
+
+def test_empty_loop_in_realtime_reports_its_scheduling_and_late_share_per_window(domain):
+    """The soak's ceiling (bench/soak.py --empty): SCHED_FIFO as the launcher asks it,
+    and every late tick counted in exactly one window."""
+    from lamost_mount.tools.graph import fifo_permitted
+    out = subprocess.run([sys.executable, '-m', 'lamost_mount.tools.empty_loop',
+                          '--processes', '2', '--mode', 'realtime', '--samples', '400',
+                          '--sched', 'fifo:10', '--window-s', '0.1'],
+                         env=ros_env(domain), capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    figures = json.loads(out.stdout.strip().splitlines()[-1])
+    assert figures['samples'] == 400
+    assert figures['sched'] == ('fifo:10' if fifo_permitted() else 'other')
+    windows = figures['late_windows_pct']
+    assert len(windows) == 4 and all(0.0 <= w <= 100.0 for w in windows)
+    late = round(figures['late_pct'] * (figures['samples'] - 1) / 100.0)
+    per_window = 100                                 # 0.1 s at 1 kHz
+    assert round(sum(w * per_window / 100.0 for w in windows)) == late
+
+
+@pytest.mark.parametrize('args,says', [
+    (['--busy-poll', '--sched', 'fifo:10'], 'busy-poll with --sched fifo is refused'),
+    (['--sched', 'fifo:0'], 'PRIO an integer in [1, 99]'),
+    (['--sched', 'auto'], "'auto' is the launcher's"),
+    (['--window-s', '0'], 'window-s must be a number above 0')])
+def test_empty_loop_refuses_what_it_cannot_run(args, says):
+    out = subprocess.run([sys.executable, '-m', 'lamost_mount.tools.empty_loop', *args],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and says in out.stderr

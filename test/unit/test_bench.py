@@ -96,3 +96,12 @@ def test_the_timing_table_shows_each_empty_loop_and_the_share_of_the_matching_on
     assert '| 3 processes | 3000 | 1.5 % | 0.30 / 0.90 |' in text
     assert '| lockstep 1 kHz, servo | 1000 | 0.50 | 0.1 % |' in text
     assert '| lockstep 1 kHz, servo, no CPU latency request | 1000 | 0.50 |' in text
+
+
+def test_late_windows_count_each_late_tick_in_its_window():
+    from lamost_mount.tools.empty_loop import late_windows
+    # 1 kHz, 2 s, 0.5 s windows: ticks 3 and 499 in the first, 500 in the second,
+    # 1999 in the last; a tick past the last whole window is not counted
+    assert late_windows([3, 499, 500, 1999], 1000.0, 2000, 0.5) == [0.4, 0.2, 0.0, 0.2]
+    assert late_windows([2100], 1000.0, 2100, 1.0) == [0.0, 0.0]
+    assert late_windows([], 1000.0, 999, 1.0) == []
