@@ -16,17 +16,27 @@ feed-forward, saturated at the drive limit; the reference is the paper's sine,
 Replace the emulator's controller with it:
 
     lamost-mount-launch --mode realtime --external controller="python examples/pid_controller.py"
+
+Executor (parameter ``executor``): 'events' (default), rclpy's EventsExecutor, which
+costs ~0.2 ms per message where the SingleThreadedExecutor ('single') costs
+0.25-1.1 ms - what decides whether a Python node keeps up at 1 kHz. The
+EventsExecutor of rclpy 7.1.5 must only ever be spun with a timeout (without one
+it spins at 100 % CPU and ignores shutdown; fixed upstream in 7.1.8): this loop
+always passes one.
 """
 import math
 import signal
+import sys
 
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 
 ARCSEC = math.pi / 648000.0
+EXECUTORS = ('events', 'single')
 COMPONENT = {'azimuth': 'x', 'altitude': 'y'}     # each axis's voltage in the command
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
@@ -39,7 +49,11 @@ class PidController(Node):
         super().__init__('pid_controller')
         p = {name: self.declare_parameter(name, value).value for name, value in (
             ('kp', 5.3e6), ('ki', 8.4e7), ('kd', 1.0e5), ('feedforward', 1000.0),
-            ('voltage_limit', 48.0), ('rate_hz', 1000.0))}
+            ('voltage_limit', 48.0), ('rate_hz', 1000.0), ('executor', 'events'))}
+        if p['executor'] not in EXECUTORS:
+            raise ValueError(f"parameter 'executor': one of {', '.join(EXECUTORS)}, "
+                             f"got {p['executor']!r}")
+        self.executor_kind = p['executor']
         self.kp, self.ki, self.kd = p['kp'], p['ki'], p['kd']
         self.kff, self.limit, self.ts = p['feedforward'], p['voltage_limit'], 1.0 / p['rate_hz']
         self.integral = dict.fromkeys(COMPONENT, 0.0)
@@ -83,19 +97,36 @@ class PidController(Node):
         return u
 
 
+def make_executor(kind):
+    """The executor named by the parameter ``executor``."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def main():
     rclpy.init()
-    node = PidController()
+    try:
+        node = PidController()
+    except ValueError as exc:
+        print(f'pid_controller: refused: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = make_executor(node.executor_kind)
+    executor.add_node(node)
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     try:
         while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.1)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+            executor.spin_once(timeout_sec=0.1)     # always with a timeout (see above)
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -154,6 +154,11 @@ class Template:
         # what a message of this layout has besides its numbers: the counts and the
         # strings (our frame id, our joints); padding bytes may hold anything
         self.fixed = w.fixed
+        # the same for many messages at once (read_many): the header's and the fixed
+        # ranges' byte positions, and the template's bytes as an array
+        self._fixed_at = np.concatenate([np.arange(0, len(ENCAPSULATION))] +
+                                        [np.arange(a, b) for a, b in self.fixed])
+        self._template_bytes = np.frombuffer(self.template, np.uint8)
 
     def pack(self, stamp_ns, **values):
         """The bytes of one message: stamp [ns] and the named numbers (a per-joint
@@ -221,8 +226,7 @@ class Template:
         ages = np.zeros(n, np.int64)
         values = np.zeros((n, len(flat)))
         lengths = np.fromiter(map(len, datas), int, n)
-        tmpl = np.frombuffer(self.template, np.uint8)
-        fixed = np.concatenate([np.arange(0, 4)] + [np.arange(a, b) for a, b in self.fixed])
+        tmpl, fixed = self._template_bytes, self._fixed_at
         for length in np.unique(lengths):
             if not self.min_len <= length <= len(self.template):
                 continue

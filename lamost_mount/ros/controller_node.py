@@ -189,14 +189,12 @@ class ControllerNode(Node):
         """The reference of sample idx, in its batch (evaluation_batch); the run's last
         sample ends its batch."""
         self._ref_added = time.monotonic()
-        for data in self.ref_batch.add(idx, refs):
-            self.pub_ref.publish(data)
+        self._publish_reference(self.ref_batch.add(idx, refs))
         if idx >= self._last_index:
-            self._flush_reference()
+            self._publish_reference(self.ref_batch.flush())
 
-    def _flush_reference(self):
-        data = self.ref_batch.flush()
-        if data is not None:
+    def _publish_reference(self, messages):
+        for data in messages:
             self.pub_ref.publish(data)
 
     def _log_watch(self):
@@ -214,7 +212,8 @@ class ControllerNode(Node):
     def _publish_diagnostics(self):
         self.log.flush()
         if self.ref_batch.pending and time.monotonic() - self._ref_added > FLUSH_IDLE_S:
-            self._flush_reference()          # no sample came for a while: send what waits
+            # no sample came for a while: send what waits
+            self._publish_reference(self.ref_batch.flush())
         p, w = self.path, self.path.watch
         stats = {k: sum(q.stats[k] for q in self.paths) if not k.endswith('_sample')
                  else p.stats[k] for k in p.stats}

@@ -216,12 +216,10 @@ class PlantNode(Node):
     def _send_truth(self, k, truths):
         """The truth of sample k: in its batch (evaluation_batch), sent when that is
         complete."""
-        for data in self.truth_batch.add(k, self._truth_values(truths)):
-            self.pub_truth.publish(data)
+        self._publish_truth(self.truth_batch.add(k, self._truth_values(truths)))
 
-    def _flush_truth(self):
-        data = self.truth_batch.flush()
-        if data is not None:
+    def _publish_truth(self, messages):
+        for data in messages:
             self.pub_truth.publish(data)
 
     def _resend_truth(self, k, truths):
@@ -376,7 +374,8 @@ class PlantNode(Node):
         self.wall[1] = time.monotonic()
         for d in self.drives:
             d.finish()
-        self.later.append(self._flush_truth)         # behind the last sample's truth
+        # behind the last sample's truth: what its batch still holds
+        self.later.append(lambda: self._publish_truth(self.truth_batch.flush()))
         self.get_logger().info(f'finished {self.drive.n_steps} samples: {self.drive.stats}')
         self._publish_diagnostics()
 

@@ -101,20 +101,19 @@ class TrajectoryBatch:
         due now, in order."""
         if self.size == 1:                   # nothing is ever pending
             return [self.message(((k, values),))]
-        out = []
-        if self.pending and k != self.pending[-1][0] + 1:
-            out.append(self.flush())
+        out = self.flush() if self.pending and k != self.pending[-1][0] + 1 else []
         self.pending.append((k, values))
         if (k + 1) % self.size == 0:
-            out.append(self.flush())
+            out += self.flush()
         return out
 
     def flush(self):
-        """The message of the samples gathered so far (None if there are none)."""
+        """The message of the samples gathered so far, as a list ([] if there are
+        none): what add returns."""
         if not self.pending:
-            return None
+            return []
         batch, self.pending = self.pending, []
-        return self.message(batch)
+        return [self.message(batch)]
 
     def message(self, samples):
         """The message of ``samples`` ([(sample, per-joint values)], consecutive)."""

@@ -38,7 +38,7 @@ def test_one_sample_per_message_is_the_unbatched_message():
     (data,) = r.add(5, [(1.0, 2.0, 3.0)])
     assert data == Template('reference').pack(CLOCK.stamp_ns(5), position=1.0, velocity=2.0,
                                               acceleration=3.0)
-    assert b.flush() is None and r.pending == []
+    assert b.flush() == [] and r.pending == []
 
 
 @pytest.mark.parametrize('joints', [('azimuth',), TWO])
@@ -46,7 +46,7 @@ def test_a_batch_is_a_trajectory_of_consecutive_samples(joints):
     b = TrajectoryBatch(Wire(joints), 'trajectory', 10, CLOCK)
     out = sent(b, range(3, 25))
     assert len(out) == 2 and len(b.pending) == 5       # 3..9, 10..19; 20..24 wait
-    out.append(b.flush())
+    out += b.flush()
     for data, first, n in zip(out, (3, 10, 20), (7, 10, 5)):
         m = deserialize_message(data, JointTrajectory)
         assert list(m.joint_names) == list(joints) and len(m.points) == n
@@ -77,7 +77,7 @@ def test_the_recorder_reads_every_sample_of_the_batches(key, layout, joints, siz
     values = truth_values if layout == 'trajectory' else (
         lambda k, j: [v[:3] for v in truth_values(k, j)])
     datas = sent(b, range(first, first + n), values)
-    datas += [b.flush()] if b.pending else []
+    datas += b.flush()
     got = decode(key, datas, layouts(joints)[key], joints, CLOCK)
     want = [(k, tuple((p, a, e if layout == 'trajectory' else 0.0, v)
                       for p, v, a, e in truth_values(k, joints)))
