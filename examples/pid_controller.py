@@ -17,6 +17,11 @@ Replace the emulator's controller with it:
 
     lamost-mount-launch --mode realtime --external controller="python examples/pid_controller.py"
 
+The launcher's own nodes run with SCHED_FIFO in realtime where it is permitted;
+give yours the same with ``chrt`` (util-linux), or it loses every wake-up to them:
+
+    lamost-mount-launch --mode realtime --external controller="chrt -f 10 python ..."
+
 Executor (parameter ``executor``): 'events' (default), rclpy's EventsExecutor, which
 costs ~0.2 ms per message where the SingleThreadedExecutor ('single') costs
 0.25-1.1 ms - what decides whether a Python node keeps up at 1 kHz. The

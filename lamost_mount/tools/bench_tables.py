@@ -95,9 +95,10 @@ def _ceiling_row(name, lo, rt):
 
 
 def _external(rows):
-    return ['', "**a user's controller** (examples/pid_controller.py in its own process, "
-            "stock rclpy executor, in place of ours; servo layout: plant | observer)"
-            ] + _run_rows(rows)
+    return ['', "**a user's controller** (examples/pid_controller.py in its own process "
+            "in place of ours, with rclpy's EventsExecutor or SingleThreadedExecutor, "
+            "started under `chrt -f 10` where SCHED_FIFO is permitted; servo layout: "
+            "plant | observer)"] + _run_rows(rows)
 
 
 def _view(part):

@@ -19,11 +19,12 @@ process uses its whole CPU) and the start-up time (launch -> first sample).
 """
 import math
 import os
+import shutil
 import sys
 
 from ..core.config import Scenario
 from .empty_loop import measure
-from .graph import DEFAULT_CPU_LATENCY_US, STOP, run_graph
+from .graph import DEFAULT_CPU_LATENCY_US, STOP, fifo_permitted, run_graph
 
 #: a user's controller written against the topics alone (source tree only)
 EXAMPLE_PID = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
@@ -168,21 +169,29 @@ def timing(duration):
         [] if STOP.is_set() else realtime_rows(duration))}
 
 
+#: the foreign-controller runs: (rate [Hz], the example's executor)
+EXTERNAL = ((250.0, 'events'), (500.0, 'events'), (1000.0, 'events'), (1000.0, 'single'))
+
+
 def external_rows(duration):
-    """A user's controller (examples/pid_controller.py, stock rclpy executor, its own
-    process) in place of ours, realtime, delay compensation over one sample."""
+    """A user's controller (examples/pid_controller.py, its own process, with each of
+    its executors; under ``chrt -f 10`` - SCHED_FIFO as our nodes get it - where that
+    is permitted) in place of ours, realtime, delay compensation over one sample."""
     if not os.path.isfile(EXAMPLE_PID):
         print(f'  timing: {EXAMPLE_PID} not found, no foreign-controller rows',
               file=sys.stderr)
         return []
+    chrt = ['chrt', '-f', '10'] if shutil.which('chrt') and fifo_permitted() else []
     rows = []
-    for rate in (250.0, 500.0, 1000.0):
+    for rate, executor in EXTERNAL:
         sc = Scenario(mode='realtime', rate_hz=rate, delay_compensation=True,
                       duration_s=duration, settle_s=min(2.0, duration / 2))
-        label = f'realtime {rate:g} Hz, foreign PID controller, compensation 1'
+        label = (f'realtime {rate:g} Hz, foreign PID controller ({executor} executor'
+                 f'{", chrt -f 10" if chrt else ""}), compensation 1')
         print(f'  timing: {label}', file=sys.stderr, flush=True)
-        m = run_graph(sc, progress=False, layout='servo',
-                      external={'controller': [sys.executable, EXAMPLE_PID]})
+        argv = [*chrt, sys.executable, EXAMPLE_PID, '--ros-args', '-p',
+                f'executor:={executor}']
+        m = run_graph(sc, progress=False, layout='servo', external={'controller': argv})
         if STOP.is_set():
             break
         rows.append(row(label + _polling(m), m))
