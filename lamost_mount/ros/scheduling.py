@@ -33,7 +33,6 @@ import ctypes
 import os
 import struct
 import sys
-import threading
 import time
 
 SCHED_ENV = 'LAMOST_MOUNT_SCHED'
@@ -84,8 +83,8 @@ class CpuLatency:
 _LATENCY = CpuLatency()
 
 
-def _warn(name, msg, tail='; running on without it'):
-    print(f'[{name}] warning: {msg}{tail}', file=sys.stderr, flush=True)
+def _warn(name, msg):
+    print(f'[{name}] warning: {msg}; running on without it', file=sys.stderr, flush=True)
 
 
 def apply(name, env=os.environ):
@@ -157,43 +156,15 @@ FIFO_MAX_SHARE = 0.95
 #: ... over this many consecutive windows of FIFO_WINDOW_S gives SCHED_FIFO up
 FIFO_WINDOWS = 2
 FIFO_WINDOW_S = 1.0
-#: the nice value of a process that gave SCHED_FIFO up: still ahead of normal
-#: work by its weight (~9x that of nice 0), but it cannot starve it
-DEMOTED_NICE = -10
-#: a process that gave SCHED_FIFO up takes it again once its loop thread stays
-#: below this share of a CPU for this many windows in a row
-REARM_SHARE = 0.85
-REARM_WINDOWS = 5
 
 
-def _threads():
-    return [int(tid) for tid in os.listdir('/proc/self/task')]
-
-
-def demote_all_threads(nice=DEMOTED_NICE):
-    """Every thread of this process back to SCHED_OTHER at ``nice`` (Linux:
-    /proc/self/task; a nice the system refuses leaves that thread at its own)."""
-    for tid in _threads():
+def demote_all_threads():
+    """Every thread of this process back to SCHED_OTHER (Linux: /proc/self/task)."""
+    for tid in os.listdir('/proc/self/task'):
         try:
-            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+            os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
         except OSError:                  # a thread that ended meanwhile
-            continue
-        try:
-            os.setpriority(os.PRIO_PROCESS, tid, nice)
-        except OSError:
             pass
-
-
-def promote_all_threads(priority):
-    """Every thread of this process to SCHED_FIFO at ``priority``; raises OSError
-    when the system refuses it for the calling thread."""
-    me = threading.get_native_id()
-    for tid in _threads():
-        try:
-            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
-        except OSError:
-            if tid == me:
-                raise
 
 
 class FifoGuard:
@@ -201,68 +172,36 @@ class FifoGuard:
     (its work exceeds the period) never sleeps, and would leave every normal thread
     of its CPU - the launcher's recorder, a shell - only the kernel's real-time
     throttling share. :meth:`check`, called by the loop thread on every round,
-    measures that thread's CPU time per window of FIFO_WINDOW_S: busier than
-    FIFO_MAX_SHARE in FIFO_WINDOWS windows in a row, it puts every thread of the
-    process to SCHED_OTHER at DEMOTED_NICE (a plain nice 0 would lose every
-    wake-up to the launcher and the middleware's threads, and a loop short of CPU
-    for a moment would stay behind for the rest of the run); below REARM_SHARE in
-    REARM_WINDOWS windows in a row it takes SCHED_FIFO again. Each change is
-    warned about and shown in APPLIED['sched'] (with the counts so far)."""
+    measures that thread's CPU time; busier than FIFO_MAX_SHARE in FIFO_WINDOWS
+    windows in a row, it puts every thread of the process back to SCHED_OTHER,
+    warns and says so in APPLIED['sched']."""
 
     def __init__(self, name, clock=time.monotonic, cpu=time.thread_time,
-                 demote=demote_all_threads, promote=promote_all_threads):
-        self.name, self.clock, self.cpu = name, clock, cpu
-        self.demote, self.promote = demote, promote
-        self.fifo = APPLIED['sched'] if APPLIED['sched'].startswith('fifo') else None
-        self.active = self.fifo is not None
+                 demote=demote_all_threads):
+        self.name, self.clock, self.cpu, self.demote = name, clock, cpu, demote
+        self.active = APPLIED['sched'].startswith('fifo')
         self.t0, self.cpu0 = clock(), cpu()
-        self.busy_windows = self.calm_windows = 0
-        self.given_up = self.taken_again = 0
+        self.busy_windows = 0
 
     def check(self):
-        """'demoted' or 'promoted' when it changed the scheduling in this call, else
-        None."""
-        if self.fifo is None:
-            return None
+        """True when it gave SCHED_FIFO up in this call."""
+        if not self.active:
+            return False
         now = self.clock()
         if now - self.t0 < FIFO_WINDOW_S:
-            return None
+            return False
         cpu = self.cpu()
         share = (cpu - self.cpu0) / (now - self.t0)
         self.t0, self.cpu0 = now, cpu
-        if self.active:
-            self.busy_windows = self.busy_windows + 1 if share > FIFO_MAX_SHARE else 0
-            return self._give_up(share) if self.busy_windows >= FIFO_WINDOWS else None
-        self.calm_windows = self.calm_windows + 1 if share < REARM_SHARE else 0
-        return self._take_again(share) if self.calm_windows >= REARM_WINDOWS else None
-
-    def _give_up(self, share):
+        self.busy_windows = self.busy_windows + 1 if share > FIFO_MAX_SHARE else 0
+        if self.busy_windows < FIFO_WINDOWS:
+            return False
         self.demote()
-        self.active, self.busy_windows = False, 0
-        self.given_up += 1
-        APPLIED['sched'] = (f'other, nice {DEMOTED_NICE} (gave up {self.fifo} '
-                            f'{self.given_up}x: loop {share:.0%} of a CPU)')
+        self.active = False
+        APPLIED['sched'] = f"other (gave up {APPLIED['sched']}: loop {share:.0%} of a CPU)"
         _warn(self.name, f'the loop cannot keep up ({share:.0%} of a CPU for '
-                         f'{FIFO_WINDOWS * FIFO_WINDOW_S:g} s): SCHED_FIFO given up, nice '
-                         f'{DEMOTED_NICE} until it is below {REARM_SHARE:.0%} for '
-                         f'{REARM_WINDOWS * FIFO_WINDOW_S:g} s', tail='')
-        return 'demoted'
-
-    def _take_again(self, share):
-        self.calm_windows = 0
-        try:
-            self.promote(int(self.fifo.partition(':')[2] or 10))
-        except OSError as exc:
-            self.fifo = None                 # refused now: stays demoted
-            _warn(self.name, f'SCHED_FIFO refused when taken again ({exc})')
-            return None
-        self.active = True
-        self.taken_again += 1
-        APPLIED['sched'] = (f'{self.fifo} (gave up {self.fifo} {self.given_up}x, taken '
-                            f'again {self.taken_again}x)')
-        _warn(self.name, f'the loop keeps up again ({share:.0%} of a CPU): SCHED_FIFO '
-                         f'taken again', tail='')
-        return 'promoted'
+                         f'{FIFO_WINDOWS * FIFO_WINDOW_S:g} s): SCHED_FIFO given up')
+        return True
 
 
 def _cpu_latency(name, text):
