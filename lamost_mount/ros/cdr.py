@@ -15,6 +15,7 @@ sequences as a uint32 count followed by the elements; the total length padded
 to a multiple of 8. test/unit/test_cdr.py checks every template against
 rclpy's own serializer.
 """
+import functools
 import struct
 
 import numpy as np
@@ -154,11 +155,6 @@ class Template:
         # what a message of this layout has besides its numbers: the counts and the
         # strings (our frame id, our joints); padding bytes may hold anything
         self.fixed = w.fixed
-        # the same for many messages at once (read_many): the header's and the fixed
-        # ranges' byte positions, and the template's bytes as an array
-        self._fixed_at = np.concatenate([np.arange(0, len(ENCAPSULATION))] +
-                                        [np.arange(a, b) for a, b in self.fixed])
-        self._template_bytes = np.frombuffer(self.template, np.uint8)
 
     def pack(self, stamp_ns, **values):
         """The bytes of one message: stamp [ns] and the named numbers (a per-joint
@@ -202,6 +198,14 @@ class Template:
         return [tuple(struct.unpack_from('<d', data, o[n][i])[0] for n in names)
                 for i in range(len(self.joints))]
 
+    @functools.cached_property
+    def _fixed_bytes(self):
+        """For read_many, built on its first call: the byte positions of the header
+        and the fixed ranges, and the template's bytes, as arrays."""
+        at = np.concatenate([np.arange(0, len(ENCAPSULATION))] +
+                            [np.arange(a, b) for a, b in self.fixed])
+        return at, np.frombuffer(self.template, np.uint8)
+
     def offsets_of(self, names):
         """Byte offsets of the named numbers, joint by joint (a per-joint array's
         element of each joint; a plain number as it is): [[offset per name] per
@@ -226,7 +230,7 @@ class Template:
         ages = np.zeros(n, np.int64)
         values = np.zeros((n, len(flat)))
         lengths = np.fromiter(map(len, datas), int, n)
-        tmpl, fixed = self._template_bytes, self._fixed_at
+        fixed, tmpl = self._fixed_bytes
         for length in np.unique(lengths):
             if not self.min_len <= length <= len(self.template):
                 continue

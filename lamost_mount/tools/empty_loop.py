@@ -157,9 +157,13 @@ def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False,
     """Run the loop over 2 or 3 processes (``busy_poll``: those of POLLING poll;
     ``cpu_latency_us``: the CPU wake-up latency held meanwhile; ``sched``:
     'fifo:PRIO' for every process, ros/scheduling.py; ``window_s``: also the late
-    share per window); the head's figures (None if it failed or ``stop()`` said so)."""
-    if busy_poll and sched not in (None, 'none'):
-        raise ValueError('busy_poll with sched fifo is refused: a polling SCHED_FIFO '
+    share per window); the head's figures (None if it failed or ``stop()`` said so).
+    ValueError for a ``sched`` it cannot run, before anything starts."""
+    sched = None if sched in (None, 'none') else scheduling.parse_sched(sched)
+    if sched == 'auto':
+        raise ValueError("sched: 'auto' is the launcher's; give none or fifo:PRIO")
+    if busy_poll and sched:
+        raise ValueError('busy-poll with sched fifo is refused: a polling SCHED_FIFO '
                          'thread leaves its CPU to nothing else')
     latency, note = CpuLatency(), 'none'
     if cpu_latency_us is not None:
@@ -182,8 +186,8 @@ def measure(processes, mode, rate=1000.0, samples=5000, stop=lambda: False,
 def _measure(processes, mode, rate, samples, stop, busy_poll, sched, window_s):
     env = dict(os.environ, **{PARENT_ENV: str(os.getpid())})
     env.pop(scheduling.SCHED_ENV, None)
-    if sched not in (None, 'none'):
-        env[scheduling.SCHED_ENV] = scheduling.parse_sched(sched)
+    if sched:
+        env[scheduling.SCHED_ENV] = sched
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     if 'ROS_DOMAIN_ID' not in os.environ:
         env['ROS_DOMAIN_ID'] = str(180 + os.getpid() % 50)
@@ -233,20 +237,15 @@ def main(argv=None):
                                    busy_poll=args.busy_poll, window_s=args.window_s)),
               flush=True)
         return 0
-    try:
-        sched = scheduling.parse_sched(args.sched)
-    except ValueError as exc:
-        ap.error(str(exc))
-    if sched == 'auto':
-        ap.error("sched: 'auto' is the launcher's; give none or fifo:PRIO")
-    if args.busy_poll and sched != 'none':
-        ap.error('--busy-poll with --sched fifo is refused (a polling SCHED_FIFO thread '
-                 'leaves its CPU to nothing else)')
     if args.window_s is not None and not args.window_s > 0:
         ap.error(f'window-s must be a number above 0, got {args.window_s}')
-    print(json.dumps(measure(args.processes, args.mode, args.rate, args.samples,
-                             busy_poll=args.busy_poll, cpu_latency_us=args.cpu_latency_us,
-                             sched=sched, window_s=args.window_s)))
+    try:
+        out = measure(args.processes, args.mode, args.rate, args.samples,
+                      busy_poll=args.busy_poll, cpu_latency_us=args.cpu_latency_us,
+                      sched=args.sched, window_s=args.window_s)
+    except ValueError as exc:
+        ap.error(str(exc))
+    print(json.dumps(out))
     return 0
 
 

@@ -234,7 +234,7 @@ def test_empty_loop_in_realtime_reports_its_scheduling_and_late_share_per_window
 
 
 @pytest.mark.parametrize('args,says', [
-    (['--busy-poll', '--sched', 'fifo:10'], 'busy-poll with --sched fifo is refused'),
+    (['--busy-poll', '--sched', 'fifo:10'], 'busy-poll with sched fifo is refused'),
     (['--sched', 'fifo:0'], 'PRIO an integer in [1, 99]'),
     (['--sched', 'auto'], "'auto' is the launcher's"),
     (['--window-s', '0'], 'window-s must be a number above 0')])
