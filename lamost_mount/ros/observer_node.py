@@ -61,6 +61,7 @@ class ObserverNode(Node):
         self.first_sample = None             # first sample this process published
         self._resyncs = 0
         self.later = []                      # work behind the critical output (runtime)
+        self._behind_queued = False          # _behind is in self.later
         self.rate_meter = RateMeter()
         self.hop = HopLatency()              # /mount/encoder publish -> take
         self.trace = Trace('observer')
@@ -186,8 +187,20 @@ class ObserverNode(Node):
                 effort=[e.disturbance for e in ests], age_ns=sc.stamp_ns(outs[0].age)))
             self.trace('state_out', idx)
             self.later.append(lambda ns=ns, ests=ests: self._publish_for_tools(ns, ests))
-        self.later.append(self._take_passive)        # the voltage of the tick, if out
-        self.later.extend(p.settle for p in self.paths)
+        if not self._behind_queued:
+            self._behind_queued = True
+            self.later.append(self._behind)
+
+    def _behind(self):
+        """Behind the estimates (queued once however many were published): the
+        voltages that came meanwhile (the tick's, if out), then the next predictions;
+        an estimate those voltages complete is covered by the same predictions."""
+        try:
+            self._take_passive()
+        finally:
+            self._behind_queued = False
+        for p in self.paths:
+            p.settle()
 
     def _take_passive(self):
         for sub in self.passive_subscriptions:

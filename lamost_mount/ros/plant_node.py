@@ -103,11 +103,17 @@ class PlantNode(Node):
     def _graph_settled(self):
         """An observer listens, a controller can answer (and with start_gate the
         launcher said go), and that graph has held for START_SETTLE_S (discovery is
-        two-sided: a reader this writer counts may not yet take its first samples)."""
+        two-sided: a reader this writer counts may not yet take its first samples).
+        A resumed plant also waits until every reader of the applied voltages the
+        graph knows of is matched: its replay publishes the voltages since the
+        checkpoint at once, and a reader matched after that would never get them."""
         graph = (self.pub_enc.get_subscription_count(),
-                 self.count_publishers(TOPICS['drive_voltage']))
+                 self.count_publishers(TOPICS['drive_voltage']),
+                 self.pub_app.get_subscription_count(),
+                 self.count_subscribers(TOPICS['applied_voltage']))
         now = time.monotonic()
-        if graph[0] < 1 or graph[1] < 1 or not self.gate_open:
+        unmatched = self.resume is not None and graph[2] < graph[3]
+        if graph[0] < 1 or graph[1] < 1 or unmatched or not self.gate_open:
             self._graph_mark = None
             return False
         if self._graph_mark is None or self._graph_mark[0] != graph:

@@ -120,24 +120,39 @@ class Runtime:
         self.take_at_once = take_at_once
         #: poll the wait set without sleeping (ros/scheduling.py: busy polling)
         self.busy_poll = busy_poll
-        self._shape = None
+        self._stale = True
         self._ws = self._ws_services = None
         self._subs, self._timers, self._services = [], [], []
         self._polled = []
         self._services_at = 0
+        # the nodes' deadlines and deferred work, looked up once
+        self._deadline_fns = [n.deadline_ns for n in self.nodes if hasattr(n, 'deadline_ns')]
+        self._deadline_nodes = [n for n in self.nodes if hasattr(n, 'deadline_ns')]
+        self._later_nodes = [n for n in self.nodes if hasattr(n, 'later')]
+        for node in self.nodes:
+            # rclpy tells a node's executor of every entity the node creates or
+            # destroys (Node._wake_executor): this runtime stands in for one
+            node.executor = self
 
-    def invalidate(self):
-        """The nodes' entities changed (also when their counts did not): rebuild the
-        wait sets before the next wait."""
-        self._shape = None
+    # the part of rclpy's Executor interface a Node uses (Node.executor)
+    def add_node(self, node):
+        return True
+
+    def remove_node(self, node):
+        pass
+
+    def wake(self):
+        """A node created or destroyed an entity: rebuild the wait sets before the
+        next round."""
+        self._stale = True
+
+    invalidate = wake
 
     def _refresh(self):
         """(Re)build the wait sets when the nodes' entities changed."""
-        shape = tuple((len(n._subscriptions), len(n._timers), len(n._services),
-                       len(n._publishers)) for n in self.nodes)
-        if shape == self._shape:
+        if not self._stale:
             return
-        self._shape = shape
+        self._stale = False
         self._subs = [s for n in self.nodes for s in n.subscriptions
                       if s not in getattr(n, 'passive_subscriptions', ())]
         published = {p.topic_name for n in self.nodes for p in n.publishers}
@@ -150,8 +165,7 @@ class Runtime:
                                            self.context.handle)
 
     def _deadlines(self):
-        return [d for d in (getattr(n, 'deadline_ns', lambda: None)() for n in self.nodes)
-                if d is not None]
+        return [d for d in (fn() for fn in self._deadline_fns) if d is not None]
 
     def _poll(self):
         """Take what is queued on the polled subscriptions, without waiting; True if
@@ -165,9 +179,9 @@ class Runtime:
         """The nodes' deferred work (with ``backlog_only``, only that of nodes with at
         least LATER_BACKLOG queued); True if there was some."""
         ran = False
-        for node in self.nodes:
-            later = getattr(node, 'later', None)
-            if backlog_only and (not later or len(later) < LATER_BACKLOG):
+        for node in self._later_nodes:
+            later = node.later
+            if backlog_only and len(later) < LATER_BACKLOG:
                 continue
             while later:
                 later.pop(0)()
@@ -181,8 +195,8 @@ class Runtime:
         if not (self._run_later(backlog_only=busy) or busy):
             self._wait(max_wait_s)
         now = time.monotonic_ns()
-        for node in self.nodes:
-            due = getattr(node, 'deadline_ns', lambda: None)()
+        for node in self._deadline_nodes:
+            due = node.deadline_ns()
             if due is not None and now >= due:
                 node.on_deadline()
         if now >= self._services_at:
@@ -192,16 +206,19 @@ class Runtime:
                 self.guard.check()
 
     def _wait(self, max_wait_s):
+        timeout = 0 if self.busy_poll else int(max_wait_s * 1e9)
+        deadlines = self._deadlines()
+        if deadlines:
+            timeout = min(timeout, max(0, min(deadlines) - time.monotonic_ns()))
+        if not (self._subs or self._timers):     # rcl refuses an empty wait set
+            time.sleep(timeout / 1e9)
+            return
         ws = self._ws
         ws.clear_entities()
         for s in self._subs:
             ws.add_subscription(s.handle)
         for t in self._timers:
             ws.add_timer(t.handle)
-        timeout = 0 if self.busy_poll else int(max_wait_s * 1e9)
-        deadlines = self._deadlines()
-        if deadlines:
-            timeout = min(timeout, max(0, min(deadlines) - time.monotonic_ns()))
         ws.wait(timeout)
         for i, sub in enumerate(self._subs):
             if ws.is_ready('subscription', i):

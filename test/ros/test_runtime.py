@@ -84,3 +84,32 @@ def test_a_message_from_another_process_ends_the_wait(context):
         sender.destroy_node()
     finally:
         rclpy.try_shutdown(context=other)
+
+
+def test_entities_made_or_destroyed_while_running_are_waited_on(context):
+    """rclpy tells a node's executor of every entity the node creates or destroys:
+    the runtime stands in for one, so a subscription made after the rounds began is
+    waited on and polled, and one destroyed is gone from the next round."""
+    from lamost_mount.ros.runtime import Runtime
+    a, b = _node(context, 'talker'), _node(context, 'listener')
+    pub = a.create_publisher(Int32, 'late', 10)
+    rt = Runtime([a, b], context)
+    rt.spin_once(0.01)
+    assert rt._subs == [] and a.executor is rt and b.executor is rt
+    got = []
+    late = b.create_subscription(Int32, 'late', got.append, 10)
+    t0 = time.monotonic()
+    while not pub.get_subscription_count() and time.monotonic() - t0 < 10.0:
+        rt.spin_once(0.02)
+    rt.spin_once(0.01)
+    assert rt._subs == [late] and rt._polled == [late]
+    pub.publish(Int32(data=3))
+    t0 = time.monotonic()
+    while not got and time.monotonic() - t0 < 5.0:
+        rt.spin_once(0.05)
+    assert [m.data for m in got] == [3]
+    b.destroy_subscription(late)
+    rt.spin_once(0.01)                       # a destroyed handle in the wait set would raise
+    assert rt._subs == [] and rt._polled == []
+    for n in (a, b):
+        n.destroy_node()
