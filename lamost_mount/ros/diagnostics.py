@@ -138,6 +138,25 @@ class RateMeter:
         return (count - last_n) / (now - last_t) if now > last_t else 0.0
 
 
+class TickRate:
+    """The realtime plant's encoder rate: samples per second between its first and
+    its latest tick (monotonic ns), the start-up's and the end's waits left out."""
+
+    def __init__(self):
+        self.first = self.last = None        # (monotonic ns, sample)
+
+    def tick(self, now_ns, k):
+        if self.first is None:
+            self.first = (now_ns, k)
+        self.last = (now_ns, k)
+
+    def rate_hz(self):
+        """None before two ticks."""
+        if self.first is None or self.last[0] <= self.first[0]:
+            return None
+        return (self.last[1] - self.first[1]) * 1e9 / (self.last[0] - self.first[0])
+
+
 class Trace:
     """Time stamps of the loop's events in one process, for the timing benchmark:
     with LAMOST_MOUNT_TRACE=DIR each node keeps (event, sample, monotonic ns) of its

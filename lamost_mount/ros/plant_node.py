@@ -30,7 +30,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ..core.config import PLANT, ConfigError
 from ..core.loop.checkpoint import load_checkpoint, save_checkpoint, snapshot
 from ..core.loop.drive import DrivePath
-from .diagnostics import HopLatency, LatencyWindow, LoopLog, Trace, publish_status
+from .diagnostics import HopLatency, LatencyWindow, LoopLog, TickRate, Trace, publish_status
 from .wire import TrajectoryBatch, Wire
 from .messages import TOPICS, SampleClock
 from .params import ParamBinding
@@ -64,6 +64,7 @@ class PlantNode(Node):
         self.origin_wall_ns = None
         self._after_tick = []                # realtime: commands that came after their tick
         self.tick_stats = dict(late_ticks=0, max_lateness_us=0.0)
+        self.tick_rate = TickRate()          # realtime: the encoder's rate
         self._pub_ns = {}                    # sample -> system-clock ns of its encoder
         self.latency = LatencyWindow()       # encoder publish -> command, per sample [us]
         self.hop = HopLatency()              # /mount/drive_voltage publish -> take
@@ -347,7 +348,9 @@ class PlantNode(Node):
             self._finish()
             return
         k = self.drive.k
-        late_us = (time.monotonic_ns() - self.origin_ns - k * self.ts_ns) / 1000.0
+        now = time.monotonic_ns()
+        self.tick_rate.tick(now, k)
+        late_us = (now - self.origin_ns - k * self.ts_ns) / 1000.0
         self.tick_stats['late_ticks'] += late_us > self.ts_ns / 2000.0
         self.tick_stats['max_lateness_us'] = max(self.tick_stats['max_lateness_us'], late_us)
         s = self._read_ahead()
@@ -401,6 +404,9 @@ class PlantNode(Node):
         for other in self.drives[1:]:
             values[f'voltage_clamped_{other.sc.axis}'] = other.plant.clamped
             values[f'applied_voltage_{other.sc.axis}'] = other.plant.u
+        rate = self.tick_rate.rate_hz()
+        if rate is not None:
+            values['encoder_rate_hz'] = rate
         if self.origin_ns is not None and not self.finished:
             values['schedule_origin_ns'] = self.origin_ns
             due = self.origin_ns + drive.k * self.ts_ns      # how far behind the schedule

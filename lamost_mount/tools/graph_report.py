@@ -19,6 +19,7 @@ FROM_DIAGNOSTICS = {
     'sim_time_s': ('plant', 'sim_time_s', 'count'),
     'run_wall_time_s': ('plant', 'wall_time_s', 'count'),
     'achieved_rate_hz': ('plant', 'achieved_rate_hz', 'count'),
+    'encoder_rate_hz': ('plant', 'encoder_rate_hz', 'float'),
     'late_commands': ('plant', 'late_commands', 'int'),
     'missed_commands': ('plant', 'missed_commands', 'int'),
     'late_ticks': ('plant', 'late_ticks', 'int'),

@@ -27,12 +27,20 @@ def format_graph_summary(m):
             f"disturbance nrmse {m['disturbance_estimate_nrmse']:.3f}, acceleration nrmse "
             f"{m['acceleration_estimate_nrmse']:.3f}, voltage RMS {m['voltage_rms']:.2f} V; "
             f"{m['sim_time_s']:.1f} s simulated in {m['run_wall_time_s']:.1f} s "
-            f"({m['achieved_rate_hz']:.0f} samples/s), late {m['late_commands']}, "
+            f"({_rates(m)}), late {m['late_commands']}, "
             f"missed {m['missed_commands']}" + ''.join(
                 f"; {ev['node']} died at {ev['died_sim_s']:.2f} s, back at "
                 f"{_fmt(ev.get('back_sim_s'))} s, tracking recovered in "
                 f"{_fmt(ev.get('recovery_s'))} s" for ev in m.get('interruptions', []))
             + ''.join(_axis_summary(a) for a in list(m.get('axes', {}).values())[1:]))
+
+
+def _rates(m):
+    """Samples per wall second of the run, and in realtime the encoder's rate (its
+    ticks, the start-up's and the end's waits left out)."""
+    rate = m.get('encoder_rate_hz', 0.0)
+    return f"{m['achieved_rate_hz']:.0f} samples/s" + (
+        f', encoder {rate:.1f} Hz' if rate > 0 else '')
 
 
 def _axis_summary(a):

@@ -120,6 +120,7 @@ def assert_realtime_accounting(m, sc):
     assert m['applied_voltage_max_abs'] <= sc.voltage_limit
     assert m['safe_state_entries'] == m['zero_voltage_runs'], m
     assert m['safe_state_exits'] in (m['safe_state_entries'], m['safe_state_entries'] - 1)
+    assert m['encoder_rate_hz'] > 0      # reported (its value depends on the load)
 
 
 def test_realtime_controller_restart_safe_state_then_drive_again(domain):

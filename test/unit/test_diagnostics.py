@@ -41,3 +41,19 @@ def test_out_of_range_values_land_in_the_end_bins(value, binned):
 
 def test_empty_window_reports_nothing():
     assert LatencyWindow().summary('x') == {}
+
+
+def test_tick_rate_counts_samples_between_the_first_and_the_latest_tick():
+    """The realtime encoder's rate leaves the start-up's and the end's waits out: 1000
+    ticks 1 ms apart are 1 kHz whatever came before the first; a schedule that fell
+    behind reads slower."""
+    from lamost_mount.ros.diagnostics import TickRate
+    r = TickRate()
+    assert r.rate_hz() is None
+    r.tick(5_000_000_000, 0)
+    assert r.rate_hz() is None                 # one tick: no rate yet
+    for k in range(1, 1000):
+        r.tick(5_000_000_000 + k * 1_000_000, k)
+    assert abs(r.rate_hz() - 1000.0) < 1e-9
+    r.tick(5_000_000_000 + 1100 * 1_000_000, 1000)   # the last tick 100 ms late
+    assert abs(r.rate_hz() - 1000.0 / 1.1) < 1e-6
