@@ -146,3 +146,18 @@ def machine():
         pass
     clock = f' at {mhz / 1000:.1f} GHz' if mhz else ''
     return (f'{model}{clock}, {os.cpu_count()} cores, Python {platform.python_version()}')
+
+
+#: Fast DDS reads its default profiles from this file (config/fastdds_profile.xml:
+#: quicker participant discovery for processes that start at once)
+DDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+
+
+def dds_environment(env):
+    """``env`` for the graph's processes: localhost discovery and the package's Fast DDS
+    profile, unless the caller's environment sets them already."""
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    profile = config_path('fastdds_profile.xml')
+    if profile is not None:
+        env.setdefault(DDS_PROFILE_ENV, profile)
+    return env

@@ -34,6 +34,7 @@ from ..ros.diagnostics import percentiles
 from ..ros.qos import LOCKSTEP_QOS, PUB_QOS
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
 from ..ros.scheduling import CpuLatency
+from .cli import dds_environment
 
 TOPIC = {'head': '/empty/a', 'mid': '/empty/b', 'tail': '/empty/c'}     # what each publishes
 LISTENS = {'head': '/empty/c', 'mid': '/empty/a', 'tail': '/empty/b'}
@@ -188,7 +189,7 @@ def _measure(processes, mode, rate, samples, stop, busy_poll, sched, window_s):
     env.pop(scheduling.SCHED_ENV, None)
     if sched:
         env[scheduling.SCHED_ENV] = sched
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    dds_environment(env)                     # the discovery settings of the graph's processes
     if 'ROS_DOMAIN_ID' not in os.environ:
         env['ROS_DOMAIN_ID'] = str(180 + os.getpid() % 50)
     procs = [subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.empty_loop',

@@ -31,6 +31,7 @@ from ..ros.recorder_node import RecorderNode
 from ..ros.runtime import PARENT_ENV, Runtime, StopRequest
 from ..ros.scheduling import (BUSY_POLL_ENV, CPU_LATENCY_ENV, SCHED_ENV, CpuLatency,
                                parse_cpu_latency, parse_sched)
+from .cli import DDS_PROFILE_ENV, dds_environment
 from .graph_report import report
 from .interruptions import OUTPUT_OF, Interruption
 
@@ -49,6 +50,7 @@ STOP = threading.Event()
 
 class GraphError(RuntimeError):
     """The graph did not come up (a node died or discovery timed out)."""
+
 
 
 def stop_on_signals():
@@ -378,12 +380,12 @@ class GraphRun:
 
     # ------------------------------------------------------------------ start
     def _environment(self):
-        env = dict(os.environ)
+        env = dds_environment(dict(os.environ))
         env['ROS_DOMAIN_ID'] = str(self.domain)
-        env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
         env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '1')
-        for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
-            os.environ[key] = env[key]           # the recorder joins the same graph
+        for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', DDS_PROFILE_ENV):
+            if key in env:
+                os.environ[key] = env[key]       # the recorder joins the same graph
         return env
 
     def _params_file(self):
