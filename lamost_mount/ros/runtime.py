@@ -125,8 +125,7 @@ class Runtime:
         self._subs, self._timers, self._services = [], [], []
         self._polled = []
         self._services_at = 0
-        # the nodes' deadlines and deferred work, looked up once
-        self._deadline_fns = [n.deadline_ns for n in self.nodes if hasattr(n, 'deadline_ns')]
+        # the nodes with deadlines and with deferred work, looked up once
         self._deadline_nodes = [n for n in self.nodes if hasattr(n, 'deadline_ns')]
         self._later_nodes = [n for n in self.nodes if hasattr(n, 'later')]
         for node in self.nodes:
@@ -146,8 +145,6 @@ class Runtime:
         next round."""
         self._stale = True
 
-    invalidate = wake
-
     def _refresh(self):
         """(Re)build the wait sets when the nodes' entities changed."""
         if not self._stale:
@@ -165,7 +162,7 @@ class Runtime:
                                            self.context.handle)
 
     def _deadlines(self):
-        return [d for d in (fn() for fn in self._deadline_fns) if d is not None]
+        return [d for d in (n.deadline_ns() for n in self._deadline_nodes) if d is not None]
 
     def _poll(self):
         """Take what is queued on the polled subscriptions, without waiting; True if

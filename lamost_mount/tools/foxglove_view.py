@@ -231,8 +231,8 @@ def serve(node, context, stop, demand, every=10):
             view.discover()
             next_look = time.monotonic() + DISCOVERY_S
         watched = demand.watched()
-        if view.follow(view.watched if watched is None else watched):
-            runtime.invalidate()                # the wait set is rebuilt
+        # subscribing or unsubscribing rebuilds the runtime's wait set (Runtime.wake)
+        view.follow(view.watched if watched is None else watched)
         if view.subs:
             runtime.spin_once(max_wait_s=0.1)
         else:

@@ -52,7 +52,6 @@ class GraphError(RuntimeError):
     """The graph did not come up (a node died or discovery timed out)."""
 
 
-
 def stop_on_signals():
     """SIGINT and SIGTERM end the run in progress: its nodes are stopped and what
     was measured is reported (GraphRun polls STOP; the handler only sets it)."""
