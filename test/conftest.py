@@ -101,6 +101,17 @@ def probe(domain):
     p.close()
 
 
+@pytest.fixture
+def context():
+    """An rclpy context of its own (a fresh domain) for nodes made in the test's
+    process; shut down after the test."""
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
 def pytest_collection_modifyitems(items):
     """test/unit: pure (``pytest -m unit``, no DDS); test/ros: the real nodes (``ros``)."""
     for item in items:

@@ -2,19 +2,6 @@
 every reader of the applied voltages matched before the replay sends them."""
 import time
 
-import pytest
-
-from conftest import fresh_domain
-
-
-@pytest.fixture
-def context():
-    import rclpy
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=fresh_domain())
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
-
 
 def _plant(ctx, **params):
     from rclpy.parameter import Parameter

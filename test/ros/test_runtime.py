@@ -2,19 +2,7 @@
 in the same round, without a wait; one from elsewhere ends the wait."""
 import time
 
-import pytest
 from std_msgs.msg import Int32
-
-from conftest import fresh_domain
-
-
-@pytest.fixture
-def context():
-    import rclpy
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=fresh_domain())
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
 
 
 def _node(ctx, name):
