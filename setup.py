@@ -50,6 +50,7 @@ setup(
             # ... and with unambiguous names on PATH
             *[f'lamost-mount-{n} = lamost_mount.ros.{n}_node:main' for n in NODES],
             'lamost-mount-sim = lamost_mount.tools.offline.sim:main',
+            'lamost-mount-night = lamost_mount.tools.offline.night:main',
             'lamost-mount-launch = lamost_mount.tools.launch.cli:main',
             'lamost-mount-topics = lamost_mount.tools.inspection.topics:main',
             'lamost-mount-foxglove = lamost_mount.tools.inspection.foxglove_view:main',
