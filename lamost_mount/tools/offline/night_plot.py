@@ -42,7 +42,8 @@ def _sky_chart(ax: Any, plan: Any, jobs: list[Any]) -> None:
         az, alt = _track_deg(plan, v)
         ax.plot(np.radians(az), 90 - alt, lw=2.5)
         ax.annotate(v.field.name, (math.radians(az[-1]), 90 - alt[-1]), fontsize=7)
-    ax.set_title('fields (tracks during the exposures), slews (dotted); rings: altitude [deg]', fontsize=9)
+    ax.set_title('fields (tracks during the exposures), slews (dotted); '
+                 'rings: altitude [deg]', fontsize=9)
 
 
 def _errors(ax: Any, rows: list[dict[str, Any]]) -> None:
