@@ -79,6 +79,8 @@
     altitude_start_deg: 45.0
     # the drive is operated (docs/operations.md): the axis starts switched off with its brake engaged and moves only as the operations command (the scenario's operations_script, the plant's services); the controller follows the plans of the drive (its program) instead of the built-in reference. false: the drive always on, no brake, the built-in reference; true or false
     operations: false
+    # the azimuth axis' zero: the absolute azimuth (north through east, on the cable wrap) of its encoder angle 0, where it is at t = 0; a trajectory's absolute azimuths are taken relative to it (the altitude's zero is altitude_start_deg) [deg]; a finite number in [-540.0, 540.0]
+    azimuth_start_deg: 0.0
 plant:
   ros__parameters:
     # realtime: when the plant itself runs more than stall_threshold_periods late (its host stalled it), 'slip' moves its schedule by the stall (emulated time stands still while the emulator was frozen) or 'catch_up' runs the missed ticks at once with the commands it has; one of 'slip', 'catch_up'
@@ -311,8 +313,6 @@ controller:
     track_jump_policy: 'blend'
     # the time a jump at the splice is faded over [s]; a finite number in (0.0, 60.0]
     track_blend_s: 0.5
-    # the azimuth axis' zero: the absolute azimuth (north through east, on the cable wrap) of its encoder angle 0, where it is at t = 0; a trajectory's absolute azimuths are taken relative to it (the altitude's zero is altitude_start_deg) [deg]; a finite number in [-540.0, 540.0]
-    azimuth_start_deg: 0.0
     # a trajectory whose stamp is further than this from the graph time is refused (another clock: system time against graph time) [s]; a finite number in (0.0, 1000000000.0]
     track_clock_window_s: 86400.0
     # a trajectory may name only some of the axes (the others keep theirs); false: it must name every axis; true or false

@@ -41,8 +41,9 @@ CLOCK = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 #: the star's track is computed at this step [s] and interpolated between (linear:
 #: 0.0003" at sidereal rates)
 STEP_S = 0.1
-#: the client ends when the graph's time has not moved for this long [s]
-STALLED_S = 60.0
+#: the client ends when the graph's time has not moved for this long [s]: before it
+#: first ran (the graph starting), and once it ran (the graph ended)
+STALLED_S, ENDED_S = 60.0, 3.0
 #: before the graph's time runs the opening points are sent again this often [s] (the
 #: launcher's start gate waits for them; one may have gone to a graph that was ending)
 RESEND_S = 0.5
@@ -148,7 +149,7 @@ def stream(node, args, track, clock):
         now = clock.now()
         if now != seen[0]:
             seen = (now, time.monotonic())
-        elif time.monotonic() - seen[1] > STALLED_S:
+        elif time.monotonic() - seen[1] > (STALLED_S if now is None else ENDED_S):
             break                             # the graph ended (or never started)
         if now is None:                       # until the graph's time runs: the opening
             if time.monotonic() - resent > RESEND_S:

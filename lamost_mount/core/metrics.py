@@ -81,8 +81,10 @@ def slew_figures(t, error, t_start, t_arrive, tolerance, hold_s, window_s=15.0,
     the slew time [s] (t_arrive - t_start), the settle time [s] from t_arrive to in
     position (None if never), the peak |error| during the slew [arcsec], and the RMS
     error [arcsec] over the ``window_s`` after in position (``rms_window_s``: how much
-    of that window the run covers). ``t_end`` [s]: where the axis stops following its
-    program (the next stop or plan): the in-position scan and the window end there."""
+    of that window the run covers), and the RMS and maximum error from in position to
+    ``t_end`` (``track_*``: a field's tracking). ``t_end`` [s]: where the axis stops
+    following its program (the next stop or plan): the in-position scan and the windows
+    end there."""
     from .control.in_position import InPosition
     t = np.asarray(t, dtype=float)
     e = np.asarray(error, dtype=float)
@@ -105,4 +107,10 @@ def slew_figures(t, error, t_start, t_arrive, tolerance, hold_s, window_s=15.0,
         ts = float(t[1] - t[0]) if t.size > 1 else 0.0
         out['rms_after_in_position_arcsec'] = rad_to_arcsec(rms(e[w]))
         out['rms_window_s'] = float(np.count_nonzero(w) * ts)
+        # the tracking after in position until the axis stops following the plan (the
+        # next slew or stop; the run's end): a field's exposure
+        on = (t >= t_in - 1e-12) & (t < t_end - 1e-12)
+        out.update(track_rms_arcsec=rad_to_arcsec(rms(e[on])),
+                   track_max_arcsec=rad_to_arcsec(float(np.max(np.abs(e[on]), initial=0.0))),
+                   track_s=float(np.count_nonzero(on) * ts))
     return out

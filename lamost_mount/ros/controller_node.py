@@ -27,7 +27,7 @@ from .diagnostics import HopLatency, LoopLog, RateMeter, Trace, WakeLatency, pub
 from .wire import TrajectoryBatch, Wire
 from .messages import TOPICS, SampleClock
 from .interfaces import COMMAND, OPS
-from .operations_wire import operated_programs, plan_of
+from .operations_wire import operated_programs, operated_references, plan_of
 from .loop_node import LoopNode
 from .params import ParamBinding
 from .qos import ACK_QOS, DIAG_QOS, PLAN_QOS, PUB_QOS, sub_qos
@@ -50,12 +50,13 @@ class ControllerNode(LoopNode):
         self.sclock = SampleClock(sc.rate_hz)
         # one control path per axis, the commands joined per sample (core/loop/axes.py)
         self.programs = operated_programs(sc)
-        self.paths = [ControlPath(s, reference=prog)
-                      for s, prog in zip(sc.axis_scenarios(), self.programs)]
+        refs = operated_references(sc, self.programs)
+        self.paths = [ControlPath(s, reference=ref)
+                      for s, ref in zip(sc.axis_scenarios(), refs)]
         self.path = self.paths[0]            # the first axis's: watch, state source
         self.tracks = TrajectoryInput(self, sc.axis_scenarios(), [
-            p.ref for p in self.paths] if sc.reference == 'trajectory' and not sc.operations
-            else None)
+            p.ref for p in self.paths] if sc.reference == 'trajectory' else None,
+            operated=sc.operations)
         self.join = Joined(len(self.paths))
         self.wire = Wire(sc.axis_names)
         self.ref_batch = TrajectoryBatch(self.wire, 'reference', sc.evaluation_batch,

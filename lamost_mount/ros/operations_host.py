@@ -47,6 +47,7 @@ from ..core.loop.drive import operate
 from ..core.operations.commands import Command
 from ..core.operations.drive_states import OPERATION_ENABLED
 from ..core.operations.status import KEYS, STALE
+from ..core.track.params import axis_zero
 from .interfaces import AXIS_SERVICES, OPS
 from .operations_wire import ROS_CLIENT, jog_command, plan_message, slew_command
 from .qos import ACK_QOS, COMMAND_QOS, PLAN_QOS, STATUS_QOS
@@ -70,8 +71,10 @@ class OperationsHost:
         self.pub_plan = node.create_publisher(JointTrajectory, OPS['plan'], PLAN_QOS)
         self.sub_ack = node.create_subscription(UInt64, OPS['plan_ack'], self._on_ack,
                                                 ACK_QOS)
+        # slews come in absolute angles: less each axis' zero, the encoder angle
+        zeros = {s.axis: axis_zero(s) for s in node.sc.axis_scenarios()}
         node.create_subscription(JointTrajectory, OPS['slew'],
-                                 lambda m: self.submit(slew_command(m)), COMMAND_QOS)
+                                 lambda m: self.submit(slew_command(m, zeros)), COMMAND_QOS)
         node.create_subscription(JointTrajectory, OPS['jog'],
                                  lambda m: self.submit(jog_command(m)), COMMAND_QOS)
         self.services = self._services()

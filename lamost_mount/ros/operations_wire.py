@@ -4,12 +4,12 @@ Target (a slew on /mount/slew), jog (/mount/jog) and Plan (/mount/plan), exactly
 Times are integer nanoseconds both ways: ``time_from_start`` (sec, nanosec) ->
 ``sec * 10**9 + nanosec``, ``header.stamp`` likewise; floats pass unchanged (float64
 on the wire). A plan travels with ``header.stamp`` = t(k_eff) = ``start_ns`` and
-``header.frame_id`` = its sequence number in the plant (1, 2, ...: what the
-controller acknowledges on /mount/plan/ack); every point carries positions,
-velocities and accelerations of every joint. The sample k_eff is the stamp's
-sample (``start_ns`` = round(k_eff * 1e9 / rate_hz) is exact both ways);
-``arrive_ns`` (the end of a slew's profile, for the plant's settle time) does not
-travel: a controller's program does not use it.
+``header.frame_id`` = 'SEQ ARRIVE CLIENT': its sequence number in the plant (1, 2, ...:
+what the controller acknowledges on /mount/plan/ack), ``arrive_ns`` (the end of a slew's
+profile from the start [ns]: where a client's stream takes over) and the client that
+commanded it (none for a hold); every point carries positions, velocities and
+accelerations of every joint. The sample k_eff is the stamp's sample (``start_ns`` =
+round(k_eff * 1e9 / rate_hz) is exact both ways).
 """
 from __future__ import annotations
 
@@ -42,18 +42,23 @@ def client_of(msg: JointTrajectory) -> str:
     return msg.header.frame_id or ROS_CLIENT
 
 
-def target_of(msg: JointTrajectory) -> Target:
+def target_of(msg: JointTrajectory, zeros: dict[str, float] | None = None) -> Target:
     """A /mount/slew message as the core's Target (JointTrajectory semantics: a zero
-    stamp is the sample the slew takes effect at)."""
-    points = tuple(TrackPoint(ns_of(p.time_from_start), tuple(float(x) for x in p.positions),
+    stamp is the sample the slew takes effect at); ``zeros``: per joint the absolute
+    angle of its encoder angle 0 [rad], taken off the message's absolute positions (an
+    unknown joint keeps its value: the core refuses it by name)."""
+    off = [(zeros or {}).get(j, 0.0) for j in msg.joint_names]
+    points = tuple(TrackPoint(ns_of(p.time_from_start),
+                              tuple(float(x) - (off[i] if i < len(off) else 0.0)
+                                    for i, x in enumerate(p.positions)),
                               tuple(float(x) for x in p.velocities),
                               tuple(float(x) for x in p.accelerations))
                    for p in msg.points)
     return Target(tuple(msg.joint_names), points, ns_of(msg.header.stamp))
 
 
-def slew_command(msg: JointTrajectory) -> Command:
-    return Command('slew', None, client_of(msg), target_of(msg))
+def slew_command(msg: JointTrajectory, zeros: dict[str, float] | None = None) -> Command:
+    return Command('slew', None, client_of(msg), target_of(msg, zeros))
 
 
 def jog_command(msg: JointTrajectory) -> Command:
@@ -72,7 +77,7 @@ def plan_message(plan: Plan, seq: int, msg: JointTrajectory | None = None) -> Jo
     """A plan as its /mount/plan message (module doc)."""
     msg = JointTrajectory() if msg is None else msg
     set_ns(msg.header.stamp, plan.start_ns)
-    msg.header.frame_id = str(int(seq))
+    msg.header.frame_id = f'{int(seq)} {int(plan.arrive_ns)} {plan.client}'.rstrip()
     msg.joint_names = list(plan.joints)
     msg.points = [set_point(JointTrajectoryPoint(), t, p, v, a)
                   for t, p, v, a in zip(plan.times_ns, plan.positions, plan.velocities,
@@ -97,12 +102,15 @@ def plan_of(msg: JointTrajectory, rate_hz: float) -> tuple[int, Plan]:
                              or len(p.accelerations) != n for p in msg.points):
         raise ValueError('plan: every point needs a position, velocity and acceleration '
                          'per joint')
+    parts = msg.header.frame_id.split(' ', 2) if msg.header.frame_id else []
+    seq, arrive, client = parts + ['0', '0', ''][len(parts):]
     plan = Plan(k_eff, start, tuple(msg.joint_names),
                 tuple(ns_of(p.time_from_start) for p in msg.points),
                 tuple(tuple(float(x) for x in p.positions) for p in msg.points),
                 tuple(tuple(float(x) for x in p.velocities) for p in msg.points),
-                tuple(tuple(float(x) for x in p.accelerations) for p in msg.points))
-    return int(msg.header.frame_id or 0), plan
+                tuple(tuple(float(x) for x in p.accelerations) for p in msg.points),
+                int(arrive or 0), client)
+    return int(seq or 0), plan
 
 
 def operated_programs(sc: Any) -> list[Program | None]:
@@ -112,3 +120,14 @@ def operated_programs(sc: Any) -> list[Program | None]:
         return [None] * len(sc.axis_names)
     theta0 = arcsec_to_rad(sc.initial_position_arcsec)
     return [Program(a, sc.rate_hz, theta0) for a in sc.axis_names]
+
+
+def operated_references(sc: Any, programs: list[Program | None]) -> list[Any]:
+    """The controller's reference per axis: with operations and ``reference:
+    trajectory`` the plan then the client's stream (core/track/on_plan.py), with
+    operations alone the program, else None (the scenario's own reference)."""
+    if not (sc.operations and sc.reference == 'trajectory'):
+        return list(programs)
+    from ..core.track.on_plan import StreamOnPlan
+    from ..core.track.params import track_rules
+    return [StreamOnPlan(p, track_rules(s)) for p, s in zip(programs, sc.axis_scenarios())]

@@ -21,9 +21,11 @@ from sensor_msgs.msg import TimeReference
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.track.follower import Prepared, TrackFollower, Verdict
+from ..core.track.on_plan import StreamOnPlan
 from ..core.track.params import axis_zero
 from ..core.track.parse import Message, TrajectoryRefused, tracks
 from .interfaces import profile
+from .operations_wire import ROS_CLIENT
 from .messages import TOPICS
 
 #: a message longer than this [bytes] is decoded and checked in the worker thread
@@ -43,6 +45,7 @@ def message_of(data: bytes) -> Message:
     msg = deserialize_message(data, JointTrajectory)
     pts = msg.points
     return Message(
+        client=msg.header.frame_id or ROS_CLIENT,
         joints=list(msg.joint_names),
         stamp_s=msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
         tfs=[p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in pts],
@@ -54,11 +57,15 @@ def message_of(data: bytes) -> Message:
 class TrajectoryInput:
     """The trajectory input of a controller node (module doc); ``followers``: the
     axes' references, in the order of ``scenarios`` (the axes' scenarios); None when
-    the reference is not 'trajectory' (every message is refused)."""
+    the reference is not 'trajectory' (every message is refused). ``operated``: the
+    followers are StreamOnPlan (core/track/on_plan.py): a trajectory names its client
+    (header.frame_id, '' for 'ros'), and only the drive's holder is followed."""
 
     def __init__(self, node: Any, scenarios: list[Any],
-                 followers: list[TrackFollower] | None) -> None:
+                 followers: list[TrackFollower] | list[StreamOnPlan] | None,
+                 operated: bool = False) -> None:
         self.node = node
+        self.operated = operated
         self.axes = [s.axis for s in scenarios]
         self.zeros = [axis_zero(s) for s in scenarios]
         self.followers = followers or []
@@ -97,8 +104,9 @@ class TrajectoryInput:
         if not self.followers:
             return "the controller's reference is not 'trajectory'"
         try:
-            start, by_axis = tracks(message_of(data), self.axes, self.zeros, now,
-                                    self.partial, self.window)
+            msg = message_of(data)
+            start, by_axis = tracks(msg, self.axes, self.zeros, now, self.partial,
+                                    self.window)
         except (TrajectoryRefused, ValueError, TypeError) as exc:
             return str(exc)
         out = {}
@@ -107,7 +115,7 @@ class TrajectoryInput:
             if isinstance(prep, Verdict):
                 return f'{axis}: {prep.reason}'
             out[axis] = prep
-        return start, out
+        return start, out, msg.client
 
     def at_sample(self, idx: int, ts: float) -> None:
         """Sample idx is the newest: splice in what is ready, in order; report the
@@ -144,10 +152,12 @@ class TrajectoryInput:
         if isinstance(ready, str):
             self._refused(ready)
             return
-        start, by_axis = ready
+        start, by_axis, client = ready
         for axis, prep in by_axis.items():
             assert isinstance(prep, Prepared)
-            verdict = self.followers[self.axes.index(axis)].commit(self.now, prep, start)
+            f = self.followers[self.axes.index(axis)]
+            verdict = f.commit(self.now, prep, start, client) if isinstance(
+                f, StreamOnPlan) else f.commit(self.now, prep, start)
             if not verdict.accepted:
                 self._refused(f'{axis}: {verdict.reason}')
         for f in self.followers:

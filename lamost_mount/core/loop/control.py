@@ -36,6 +36,7 @@ from ..control.supervisor import DegradedLaw, ObserverWatch
 from ..estimation.levant import LevantDifferentiator
 from ..operations.feedforward import with_feedforward
 from ..operations.program import Program
+from ..track.on_plan import StreamOnPlan
 from ..units import arcsec_to_rad, rad_to_arcsec
 from .inputs import EncoderCheck, finite
 
@@ -70,11 +71,16 @@ class ControlPath:
             with_feedforward(sc, make_controller(sc))
         self.law.reset()
         self.program: Program | None = None
-        if sc.operations:
+        ref: ReferenceSource
+        if isinstance(reference, StreamOnPlan):       # operated, following a client's stream
+            self.program, ref = reference.program, reference
+        elif sc.operations:
             self.program = reference if isinstance(reference, Program) else \
                 Program(sc.axis, sc.rate_hz, arcsec_to_rad(sc.initial_position_arcsec))
-        self.ref: ReferenceSource = self.program if self.program is not None else (
-            reference if reference is not None else make_reference(sc))
+            ref = self.program
+        else:
+            ref = reference if reference is not None else make_reference(sc)
+        self.ref: ReferenceSource = ref
         self.source = state_source(sc)
         self.measured = sc.position_source == 'measured'
         self.levant = (LevantDifferentiator.from_scenario(sc) if self.source == 'levant'

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 from ..control.axis_limits import limits_from_scenario
@@ -147,7 +148,9 @@ class Engine:
             raise ValueError(f'{exc}: the soft limits (soft_limit_min_deg, '
                              'soft_limit_max_deg)') from None
         why = self._zone(plan, sups)
-        return (refuse(why), None) if why else (accept(k_eff), plan)
+        if why:
+            return refuse(why), None
+        return accept(k_eff), replace(plan, client=command.client)
 
     def _zone(self, plan: Plan, sups: Sequence[AxisSupervisor]) -> str | None:
         """Why the plan would bring an axis into the supervisor's stopping zone of a

@@ -43,7 +43,9 @@ LINEAR, CUBIC, QUINTIC = 1, 3, 5
 @dataclass(frozen=True)
 class Plan:
     """A plan of the drive (module doc). ``arrive_ns``: the end of the slew's profile
-    from the start (0 for a hold): where settle time is measured from."""
+    from the start (0 for a hold): where settle time is measured from, and where a
+    client's stream takes over (core/track/on_plan.py); ``client``: who commanded it
+    ('' for a hold)."""
 
     k_eff: int
     start_ns: int
@@ -53,6 +55,7 @@ class Plan:
     velocities: tuple[tuple[float, ...], ...]
     accelerations: tuple[tuple[float, ...], ...]
     arrive_ns: int = 0
+    client: str = ''
 
     @property
     def hold(self) -> bool:

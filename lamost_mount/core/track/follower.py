@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..contracts import Derivatives
+from ..contracts import Derivatives, ReferenceSource
 from ..control.slew import JerkProfile, brake
 from .segments import coefficients, evaluate, peaks_many
 
@@ -100,11 +100,14 @@ class Counters:
 
 class TrackFollower:
     """The reference of one axis from its trajectories (module doc); before the first
-    one it holds ``hold`` [rad]."""
+    one it holds ``hold`` [rad], or follows ``base`` (a reference source the first
+    trajectory joins from: an operated drive's plan, core/track/on_plan.py)."""
 
-    def __init__(self, rules: TrackRules, hold: float) -> None:
+    def __init__(self, rules: TrackRules, hold: float,
+                 base: ReferenceSource | None = None) -> None:
         self.rules = rules
         self.hold = float(hold)
+        self.base = base
         self.starts: list[float] = []             # segment i from starts[i] ...
         self.coefs: list[tuple[float, ...]] = []  # ... its polynomial in t - starts[i]
         self.end_t = -math.inf                    # the last point [s]; after it the tail
@@ -112,6 +115,11 @@ class TrackFollower:
         self.coast_end = -math.inf
         self.read_to = -math.inf                  # the latest time read by derivatives
         self.counters = Counters()
+
+    def clear(self) -> None:
+        """Forget every trajectory: back to the hold (or the base) from now on."""
+        self.starts, self.coefs = [], []
+        self.end_t, self.tail, self.coast_end = -math.inf, None, -math.inf
 
     # ------------------------------------------------------------------ input
     def offer(self, now: float, new: Track, start: float | None = None) -> Verdict:
@@ -128,19 +136,19 @@ class TrackFollower:
         on the current reference (the work a long table costs: off the servo's
         thread); ``now``: the newest sample's time when it came."""
         if len(new) == 0:
-            return self._refuse('empty', 'empty trajectory')
+            return self.refuse('empty', 'empty trajectory')
         if not np.all(np.diff(new.t) > 0.0):
-            return self._refuse('order', 'point times not strictly increasing')
+            return self.refuse('order', 'point times not strictly increasing')
         if not new.t[-1] >= now:
-            return self._refuse('past', 'trajectory wholly in the past')
+            return self.refuse('past', 'trajectory wholly in the past')
         why = self._check_points(new)
         if why:
-            return self._refuse(*why)
+            return self.refuse(*why)
         coefs = [coefficients(new.t[i + 1] - new.t[i], new.p[i], new.p[i + 1], new.v[i],
                               new.v[i + 1], new.a[i], new.a[i + 1]) for i in range(len(new) - 1)]
         why = self._check_segments(new.t[:-1].tolist(), coefs, new)
         if why:
-            return self._refuse(*why)
+            return self.refuse(*why)
         return Prepared(new, coefs)
 
     def commit(self, now: float, prep: 'Prepared', start: float | None = None) -> Verdict:
@@ -152,19 +160,19 @@ class TrackFollower:
         late = int(np.count_nonzero(~keep))
         if not keep.any():
             self.counters.ignored_late += late
-            return self._refuse('late', 'every point later than the minimum advance')
+            return self.refuse('late', 'every point later than the minimum advance')
         first = int(np.argmax(keep))
         jump = float(new.p[first] - self._ref(new.t[first])[0])
         if abs(jump) > r.jump_tolerance:
             if r.jump_policy == 'refuse':
-                return self._refuse('jump', f'position jump {jump:.3g} rad at the first '
+                return self.refuse('jump', f'position jump {jump:.3g} rad at the first '
                                     f'point beyond {r.jump_tolerance:.3g} rad')
             after = keep & (new.t >= t_s + r.blend_s)
             first = int(np.argmax(after)) if after.any() else len(new) - 1
         join = self._join(t_s, new.cut(slice(first, first + 1)))
         why = self._check_segments([t_s], [join], new.cut(slice(first, first + 1)))
         if why:
-            return self._refuse(*why)
+            return self.refuse(*why)
         self._accept(t_s, [t_s] + new.t[first:-1].tolist(), [join] + prep.coefs[first:],
                      new)
         self.counters.ignored_late += late
@@ -178,7 +186,8 @@ class TrackFollower:
         the last one), never before the newest sample or a time already read."""
         return max(min(start, self.end_t), now, self.read_to)
 
-    def _refuse(self, key: str, why: str) -> Verdict:
+    def refuse(self, key: str, why: str) -> Verdict:
+        """A refusal: counted under ``key``, with the reason."""
         self.counters.refused[key] = self.counters.refused.get(key, 0) + 1
         return Verdict(False, why)
 
@@ -257,7 +266,8 @@ class TrackFollower:
 
     def _ref(self, t: float) -> Derivatives:
         if not self.starts:
-            return (self.hold, 0.0, 0.0, 0.0)
+            return self.base.derivatives(t) if self.base is not None else \
+                (self.hold, 0.0, 0.0, 0.0)
         if t >= self.end_t:
             assert self.tail is not None
             return self.tail.at(t)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..config.param import CONTROLLER, NONNEGATIVE, POSITIVE, Param
+from ..config.param import COMMON, CONTROLLER, NONNEGATIVE, POSITIVE, Param
 from ..config.param import declare as param
 from ..units import arcsec_to_rad
 from .follower import TrackRules
@@ -30,7 +30,7 @@ PARAMS: tuple[Param, ...] = (
           'one is faded)', choices=('blend', 'refuse'), per_axis=True),
     param('track_blend_s', CONTROLLER, 0.5, 'the time a jump at the splice is faded over',
           's', hi=60.0, **POSITIVE, per_axis=True),
-    param('azimuth_start_deg', CONTROLLER, 0.0, "the azimuth axis' zero: the absolute "
+    param('azimuth_start_deg', COMMON, 0.0, "the azimuth axis' zero: the absolute "
           'azimuth (north through east, on the cable wrap) of its encoder angle 0, where it '
           'is at t = 0; a trajectory\'s absolute azimuths are taken relative to it (the '
           "altitude's zero is altitude_start_deg)", 'deg', lo=-540.0, hi=540.0),

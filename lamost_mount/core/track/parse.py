@@ -34,6 +34,7 @@ class Message:
     positions: Sequence[Sequence[float]]
     velocities: Sequence[Sequence[float]]
     accelerations: Sequence[Sequence[float]]
+    client: str = ''                     #: who sent it (header.frame_id; '' for 'ros')
 
 
 def tracks(msg: Message, axes: Sequence[str], zeros: Sequence[float], now: float,

@@ -59,11 +59,9 @@ def stop_on_signals():
 
 
 def pick_domain_id(given):
-    if given is not None:
-        return int(given)
     env = os.environ.get('ROS_DOMAIN_ID')
-    if env not in (None, ''):
-        return int(env)
+    if given is not None or env not in (None, ''):
+        return int(given if given is not None else env)
     return random.SystemRandom().randint(1, 101)
 
 
@@ -179,7 +177,8 @@ class GraphRun:
                            external=self.external)
         self._wait_for_graph()
         self._wait_for_writers()
-        if self.sc.reference == 'trajectory' and not self.recording.wait_for_trajectory(
+        stream = self.sc.reference == 'trajectory' and not self.sc.operations  # (operated:
+        if stream and not self.recording.wait_for_trajectory(   # a stream follows a slew)
                 self.sc.axis_names, DISCOVERY_TIMEOUT_S, STOP):   # the client's first points
             print('lamost_mount: no trajectory came: the axes hold', file=sys.stderr)
         self.recording.node.open_gate()          # the plant may start
