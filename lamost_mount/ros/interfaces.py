@@ -211,8 +211,10 @@ OPERATIONS: tuple[Interface, ...] = (
     Interface(
         'plan', '/mount/plan', 'trajectory_msgs/msg/JointTrajectory', 'PLAN_QOS',
         (_pub('plant', 'PLAN_QOS', OPERATED),), (_sub('controller', 'PLAN_QOS', OPERATED),),
-        'header.stamp t(k_eff) [s], frame_id the plan\'s sequence number; points: '
-        'time_from_start [s], positions [rad], velocities [rad/s], accelerations [rad/s²]',
+        "header.stamp t(k_eff) [s], frame_id 'SEQ ARRIVE CLIENT' (the plan's sequence "
+        "number, its profile's end after the start [ns], who commanded it); points: "
+        'time_from_start [s], positions [rad, encoder angle], velocities [rad/s], '
+        'accelerations [rad/s²]',
         'each plan of the drive (a slew, a hold) as it takes effect: the program the '
         'controller follows'),
     Interface(
@@ -226,7 +228,7 @@ OPERATIONS: tuple[Interface, ...] = (
         (), (_sub('plant', 'COMMAND_QOS', OPERATED),),
         'header.stamp [s] (0: the sample it takes effect at), frame_id the client; points: '
         'time_from_start [s], positions [rad], optional velocities [rad/s], accelerations '
-        '[rad/s²] (absolute joint angles)',
+        '[rad/s²] (absolute axis angles, as /mount/trajectory: less each axis\' zero)',
         "a slew onto the target's track (JointTrajectory semantics); refusals on "
         '/mount/status (last_refusal)'),
     Interface(

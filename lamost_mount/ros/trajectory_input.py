@@ -11,6 +11,7 @@ its targets.
 from __future__ import annotations
 
 import calendar
+import sys
 import datetime as dt
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -30,6 +31,8 @@ from .messages import TOPICS
 
 #: a message longer than this [bytes] is decoded and checked in the worker thread
 INLINE_BYTES = 16384
+#: the interpreter's thread switch interval while a worker may decode [s]
+SWITCH_S = 1e-4
 
 
 def utc_ns(iso: str) -> int:
@@ -75,6 +78,10 @@ class TrajectoryInput:
         self.sampled = False                     # a sample came (before: none computed)
         self.queue: deque[Future[Any]] = deque()
         self.pool = ThreadPoolExecutor(1, thread_name_prefix='trajectory')
+        if self.followers:
+            # the worker holds the interpreter at most this long before the servo's
+            # thread may take it back (Python's default: 5 ms, five samples at 1 kHz)
+            sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_S))
         self.stats = dict(trajectories=0, trajectories_refused=0)
         self.states = ['idle'] * len(self.axes)  # each axis' state at the newest sample
         self.changes = [dict(stopped=0, resumed=0) for _ in self.axes]
