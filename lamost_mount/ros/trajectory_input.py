@@ -11,8 +11,8 @@ its targets.
 from __future__ import annotations
 
 import calendar
-import sys
 import datetime as dt
+import sys
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any

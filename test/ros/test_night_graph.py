@@ -1,11 +1,13 @@
 """A short night in the graph (config/nights/short.yaml), driven by the TCS client
 (examples/tcs_night.py) on the operated mount: take control, enable, per field slew,
 stream, in position, expose; stop, disable, release. In lockstep every field is reached
-and tracked as the offline operated loop tracks a star; in real time the sequence
+and tracked as the offline night (lamost-mount-night) tracks it; in real time the sequence
 completes or ends safe (its accuracy there is the host's: tools/bench/night_graph.py)."""
+import numpy as np
 import pytest
 
 from lamost_mount.tools.bench.night_graph import PLAN, field_rows, run_night
+from lamost_mount.tools.offline import night as night_cli
 from test_graph import assert_no_node_left
 
 
@@ -22,17 +24,31 @@ def _night(m, out, err, code, fields=3):
     return m['operations']
 
 
-def test_a_short_night_in_lockstep(domain):
+def _offline(plan):
+    """The same night offline (lamost-mount-night): its rows."""
+    args = night_cli.parse_args([plan, '--workers', '0', '--quiet'])
+    _, jobs = night_cli.night_jobs(args)
+    return night_cli.run_jobs(jobs, 0, True)
+
+
+def test_a_short_night_in_lockstep_tracks_as_the_offline_night(domain):
     m, out, err, code = run_night(PLAN, 'lockstep', domain)
     ops = _night(m, out, err, code)
-    for axis, bound in (('azimuth', 0.008), ('altitude', 0.012)):
+    for axis in ('azimuth', 'altitude'):
         for fig in ops[axis]['slews']:
-            # in position at the profile's end, then the offline operated figures
-            # (docs/results.md: 0.0039" / 0.0070" RMS after in position at 1 kHz)
             assert fig['settle_s'] is not None and fig['settle_s'] < 1.0, fig
-            assert fig['track_s'] >= 4.0 and fig['track_rms_arcsec'] < bound, fig
+            assert fig['track_s'] >= 4.0, fig
     assert len(field_rows(m)) == 3
     assert_no_node_left(domain)
+    # the live client against the offline night, per axis over the three fields: the mean
+    # tracking RMS within 25 % (4 s windows of a noisy error: one field's RMS scatters by
+    # ~15 %; the graph tracks from the slew's end, the offline exposure from rest on the
+    # track)
+    rows = _offline(PLAN)
+    for axis in ('azimuth', 'altitude'):
+        live = np.mean([f['track_rms_arcsec'] for f in ops[axis]['slews']])
+        offline = np.mean([r['axes'][axis]['rms_arcsec'] for r in rows])
+        assert abs(live / offline - 1.0) < 0.25, (axis, live, offline)
 
 
 @pytest.mark.slow                      # realtime accuracy is the bench's

@@ -176,7 +176,6 @@ def run_exposure(job: FieldJob) -> dict[str, dict[str, Any]]:
             'rms_arcsec': m['position_error_rms_arcsec'],
             'max_arcsec': rad_to_arcsec(float(np.max(np.abs(err)))),
             'exposure_energy_j': e_in, 'exposure_copper_j': e_cu, 'engine': m['engine']}
-        del tr
     return out
 
 

@@ -10,7 +10,7 @@ a :class:`StreamOnPlan` (a ReferenceSource):
   where that track is, and a jump against it above the tolerance is blended or refused as
   any jump is; before the first, and where a refused one leaves it, the plan's track.
 - A new plan (the next slew, a hold) drops the stream of the one before: a client streams
-  a field's track once that field's slew is under way (its plan on /mount/status), and
+  a field's track once that field's slew is under way (its plan on /mount/plan), and
   points due before the profile ends are ignored (counted late).
 
 The plan's arrival travels with it (a slew's profile end, from the plant's planning); the
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from ..contracts import Derivatives
 from ..operations.program import Plan, Program
-from .follower import Prepared, TrackFollower, TrackRules, Verdict
+from .follower import Prepared, Track, TrackFollower, TrackRules, Verdict
 
 
 class StreamOnPlan:
@@ -54,8 +54,8 @@ class StreamOnPlan:
         return self.program.derivatives(t)
 
     # the trajectory input's side (ros/trajectory_input.py), as TrackFollower's
-    def prepare(self, new: object, now: float) -> Prepared | Verdict:
-        return self.follower.prepare(new, now)  # type: ignore[arg-type]
+    def prepare(self, new: Track, now: float) -> Prepared | Verdict:
+        return self.follower.prepare(new, now)
 
     def commit(self, now: float, prep: Prepared, start: float | None = None,
                client: str | None = None) -> Verdict:
@@ -65,15 +65,11 @@ class StreamOnPlan:
         if plan is None or plan.hold:
             return self.follower.refuse('no_slew', 'no slew under way (the drive holds: '
                                         'slew to the target first)')
-        if client is not None and client != self.holder(plan):
+        if client is not None and client != plan.client:
             return self.follower.refuse('not_holder', f'client {client!r} does not hold '
-                                        f'the drive ({self.holder(plan)!r} does)')
+                                        f'the drive ({plan.client!r} does)')
         arrive = (plan.start_ns + plan.arrive_ns) / 1e9
         return self.follower.commit(max(now, arrive), prep, start)
-
-    @staticmethod
-    def holder(plan: Plan) -> str:
-        return plan.client
 
     def state(self, t: float) -> str:
         """The stream's state after the slew's profile (TrackFollower.state); 'idle'
