@@ -2,10 +2,14 @@
 (examples/tcs_night.py) on the operated mount: take control, enable, per field slew,
 stream, in position, expose; stop, disable, release. In lockstep every field is reached
 and tracked as the offline night (lamost-mount-night) tracks it; in real time the sequence
-completes or ends safe (its accuracy there is the host's: tools/bench/night_graph.py)."""
+completes or ends safe (its accuracy there is the host's: tools/bench/night_graph.py). A
+field's exposure on the TCS's stream, replayed into the lockstep graph by a client, gives
+the offline figures bit for bit (tools/bench/replay.py)."""
 import numpy as np
 import pytest
 
+from lamost_mount.core.loop.night import run_exposure
+from lamost_mount.tools.bench import replay
 from lamost_mount.tools.bench.night_graph import PLAN, field_rows, run_night
 from lamost_mount.tools.offline import night as night_cli
 from test_graph import assert_no_node_left
@@ -65,4 +69,23 @@ def test_a_short_night_in_real_time_completes_or_ends_safe(domain):
     for axis in ('azimuth', 'altitude'):
         rep = m['operations'][axis]
         assert rep['final_state'] == 'switch_on_disabled' and rep['final_brake'] == 'engaged'
+    assert_no_node_left(domain)
+
+
+def test_a_replayed_stream_gives_the_offline_exposure_bit_for_bit(domain):
+    """The first field's exposure on the TCS's stream (lamost-mount-night --stream): the
+    lockstep graph fed the same messages by a client gives the offline figures to the
+    bit, and those are the night's row."""
+    job = replay.field_job(PLAN, 0)
+    sc, messages, figs = replay.offline(job)
+    m = replay.in_graph(sc, messages, domain)
+    code, out, err = m['client']
+    assert 'failure' not in m and code == 0, (m.get('failure'), out, err)
+    assert f'{len(messages)} of {len(messages)} messages sent' in out
+    assert int(m['trajectory']['trajectories_refused']) == 0, m['trajectory']
+    row = run_exposure(job)
+    for axis, fig in figs.items():
+        assert {k: m['axes'][axis][k] for k in replay.FIGURES} == fig, axis
+        assert (row[axis]['rms_arcsec'], row[axis]['max_arcsec']) == (
+            fig['position_error_rms_arcsec'], fig['position_error_max_arcsec'])
     assert_no_node_left(domain)

@@ -32,7 +32,6 @@ from typing import Any
 import numpy as np
 
 from ..sky.night import NightPlan, Visit
-from ..units import rad_to_arcsec
 
 #: the slew run's script: enable, then the slew onto the field [s of the run]
 ENABLE_AT_S = 0.2
@@ -42,6 +41,9 @@ SLEW_AT_S = 1.0
 SLEW_TAIL_S = 20.0
 #: the exposure run starts this long before the shutter opens (not scored)
 LEAD_S = 5.0
+#: the TCS's stream of an exposure's track (core/track/stream.py): points per second,
+#: send-ahead [s]
+STREAM_RATE_HZ, STREAM_AHEAD_S = 20.0, 0.3
 #: the travel layers beyond the soft limits the night sets per field [deg]
 SWITCH_MARGIN_DEG, HARD_MARGIN_DEG = 0.5, 1.0
 #: the soft limits' parameter range [deg] (operations/params.py)
@@ -57,6 +59,7 @@ class FieldJob:
     visit: Visit
     start_deg: tuple[float, float]
     engine: str = 'fast'
+    stream: bool = False     #: the exposure follows a TCS's stream of the track
 
 
 def utc_at(start_utc: str, offset_s: float) -> str:
@@ -160,21 +163,43 @@ def run_slew(job: FieldJob) -> dict[str, dict[str, Any]]:
     return out
 
 
+def exposure_run(job: FieldJob) -> tuple[Any, list[Any], list[Any]]:
+    """The exposure's scenario and each axis' reference: the field's track, or with
+    ``job.stream`` a trajectory input (``reference: trajectory``, the axes' zeros where
+    the track starts) fed the TCS's 20 Hz stream of it; and the stream's messages (what a
+    client replaying it sends: core/track/stream.py)."""
+    from ..control.reference import make_reference
+    from ..sky.reference import on_tracks, sky_of
+    from ..track.params import axis_zero
+    from ..track.stream import feed, stream_messages
+    sc = exposure_scenario(job)
+    sky = sky_of(sc)
+    sc, tracks = on_tracks(sc, sky)
+    if not job.stream:
+        return sc, tracks, []
+    sc = sc.replace(reference='trajectory',
+                    azimuth_start_deg=math.degrees(sky.azimuth.origin))
+    scs = sc.axis_scenarios()
+    zeros = [axis_zero(s) for s in scs]
+    messages = stream_messages(tracks, zeros, sc.axis_names, sc.duration_s,
+                               STREAM_RATE_HZ, STREAM_AHEAD_S)
+    followers = [make_reference(s) for s in scs]
+    if feed(followers, messages, sc.axis_names, zeros):     # type: ignore[arg-type]
+        raise ValueError(f'{job.visit.field.name}: the stream of its track was refused')
+    return sc, followers, messages
+
+
 def run_exposure(job: FieldJob) -> dict[str, dict[str, Any]]:
     """The exposure's figures per axis (module doc)."""
-    from ..sky.reference import on_tracks, sky_of
     from .servo import simulate
-    sc = exposure_scenario(job)
-    sc, tracks = on_tracks(sc, sky_of(sc))
+    sc, refs, _ = exposure_run(job)
     out = {}
-    for sc_axis, track in zip(sc.axis_scenarios(), tracks):
-        m, tr = simulate(sc_axis, reference_obj=track, engine=job.engine)
-        lo = int(round(LEAD_S * sc_axis.rate_hz))
-        e_in, e_cu = energy(sc_axis, tr, lo)
-        err = tr['theta'][lo:] - tr['ref'][lo:]
+    for sc_axis, ref in zip(sc.axis_scenarios(), refs):
+        m, tr = simulate(sc_axis, reference_obj=ref, engine=job.engine)
+        e_in, e_cu = energy(sc_axis, tr, int(round(LEAD_S * sc_axis.rate_hz)))
         out[sc_axis.axis] = {
             'rms_arcsec': m['position_error_rms_arcsec'],
-            'max_arcsec': rad_to_arcsec(float(np.max(np.abs(err)))),
+            'max_arcsec': m['position_error_max_arcsec'],
             'exposure_energy_j': e_in, 'exposure_copper_j': e_cu, 'engine': m['engine']}
     return out
 
@@ -195,10 +220,11 @@ def run_field(job: FieldJob) -> dict[str, Any]:
     return row
 
 
-def field_jobs(base: Any, plan: NightPlan, visits: list[Visit],
-               engine: str = 'fast') -> list[FieldJob]:
+def field_jobs(base: Any, plan: NightPlan, visits: list[Visit], engine: str = 'fast',
+               stream: bool = False) -> list[FieldJob]:
     """One job per visit, in the night's order."""
-    return [FieldJob(base, plan, v, s, engine) for v, s in zip(visits, starts(plan, visits))]
+    return [FieldJob(base, plan, v, s, engine, stream)
+            for v, s in zip(visits, starts(plan, visits))]
 
 
 def night_limits(base: Any) -> dict[str, tuple[float, float]]:

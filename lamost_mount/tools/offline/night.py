@@ -39,6 +39,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="the exposures' loop: 'fast' compiled (HOSM without its slew "
                          "feed-forward), 'paths' the path objects (the scenario's controller "
                          'as it is; slow)')
+    ap.add_argument('--stream', action='store_true',
+                    help="the exposures follow a TCS's 20 Hz stream of the track on the "
+                         "trajectory input (the stream a lockstep replay sends) instead of "
+                         'the built-in track')
     ap.add_argument('--workers', type=int, default=2,
                     help='Dask worker processes (0: the fields one after another here)')
     ap.add_argument('--fields', type=int, help="only the plan's first N fields")
@@ -68,7 +72,8 @@ def night_jobs(args: argparse.Namespace) -> tuple[Any, list[Any]]:
     if args.exposure_s:
         fields = tuple(dataclasses.replace(f, exposure_s=args.exposure_s) for f in fields)
     plan = dataclasses.replace(plan, fields=fields)
-    return plan, field_jobs(base, plan, schedule(plan, night_limits(base)), args.engine)
+    return plan, field_jobs(base, plan, schedule(plan, night_limits(base)), args.engine,
+                            args.stream)
 
 
 def run_jobs(jobs: list[Any], workers: int, quiet: bool) -> list[dict[str, Any]]:
