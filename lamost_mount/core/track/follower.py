@@ -80,6 +80,12 @@ class Verdict:
     accepted: bool
     reason: str = ''
     ignored_late: int = 0
+    key: str = ''            #: the refusal's counter (Counters.refused)
+
+
+def _refusal(key: str, why: str) -> Verdict:
+    """A refusal, not counted (prepare's, in the worker thread)."""
+    return Verdict(False, why, key=key)
 
 
 @dataclass
@@ -92,6 +98,8 @@ class Prepared:
 
 @dataclass
 class Counters:
+    """What the follower took. Counted on the servo's side only (commit, and offer for
+    its prepare's refusals): prepare runs in the input's worker thread."""
     accepted: int = 0
     refused: dict[str, int] = field(default_factory=dict)
     ignored_late: int = 0
@@ -128,7 +136,7 @@ class TrackFollower:
         The same as :meth:`commit` of :meth:`prepare`."""
         prepared = self.prepare(new, now)
         if isinstance(prepared, Verdict):
-            return prepared
+            return self.refuse(prepared.key, prepared.reason)
         return self.commit(now, prepared, start)
 
     def prepare(self, new: Track, now: float) -> 'Prepared | Verdict':
@@ -136,19 +144,19 @@ class TrackFollower:
         on the current reference (the work a long table costs: off the servo's
         thread); ``now``: the newest sample's time when it came."""
         if len(new) == 0:
-            return self.refuse('empty', 'empty trajectory')
+            return _refusal('empty', 'empty trajectory')
         if not np.all(np.diff(new.t) > 0.0):
-            return self.refuse('order', 'point times not strictly increasing')
+            return _refusal('order', 'point times not strictly increasing')
         if not new.t[-1] >= now:
-            return self.refuse('past', 'trajectory wholly in the past')
+            return _refusal('past', 'trajectory wholly in the past')
         why = self._check_points(new)
         if why:
-            return self.refuse(*why)
+            return _refusal(*why)
         coefs = [coefficients(new.t[i + 1] - new.t[i], new.p[i], new.p[i + 1], new.v[i],
                               new.v[i + 1], new.a[i], new.a[i + 1]) for i in range(len(new) - 1)]
         why = self._check_segments(new.t[:-1].tolist(), coefs, new)
         if why:
-            return self.refuse(*why)
+            return _refusal(*why)
         return Prepared(new, coefs)
 
     def commit(self, now: float, prep: 'Prepared', start: float | None = None) -> Verdict:
@@ -189,7 +197,7 @@ class TrackFollower:
     def refuse(self, key: str, why: str) -> Verdict:
         """A refusal: counted under ``key``, with the reason."""
         self.counters.refused[key] = self.counters.refused.get(key, 0) + 1
-        return Verdict(False, why)
+        return _refusal(key, why)
 
     def _check_points(self, new: Track) -> tuple[str, str] | None:
         r = self.rules
