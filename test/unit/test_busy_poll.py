@@ -40,9 +40,11 @@ def test_the_request_reaches_the_process_environment_and_unknown_processes_are_r
     assert run.scheduling['plant'][scheduling.BUSY_POLL_ENV] == '1'
     assert run.scheduling['paired'][scheduling.BUSY_POLL_ENV] == '1'
     env = GraphRun(sc, layout='container', log_dir=str(tmp_path)).scheduling
+    fifo = env.get('container', {}).get(scheduling.SCHED_ENV)    # where it is permitted
     assert env.get('container', {}).get(scheduling.BUSY_POLL_ENV) == (
-        '1' if default_busy_poll(sc, 'container') else None)
-    assert GraphRun(sc, layout='container', busy_poll=(), log_dir=str(tmp_path)).scheduling == {}
+        '1' if default_busy_poll(sc, 'container') and not fifo else None)
+    no_poll = GraphRun(sc, layout='container', busy_poll=(), log_dir=str(tmp_path)).scheduling
+    assert scheduling.BUSY_POLL_ENV not in no_poll.get('container', {})
     with pytest.raises(ValueError, match="unknown process 'observer'"):
         GraphRun(sc, layout='paired', busy_poll=('observer',), log_dir=str(tmp_path))
 

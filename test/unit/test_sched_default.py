@@ -20,20 +20,19 @@ def permitted(request, monkeypatch):
     return request.param
 
 
-def test_the_default_layout_follows_the_right_to_sched_fifo(permitted):
-    assert default_layout(RT) == ('paired' if permitted else 'container')
-    assert default_layout(RT, fifo=False) == 'container'
-    assert default_layout(RT, fifo=True) == 'paired'
+def test_the_default_realtime_layout_is_the_container(permitted):
+    assert default_layout(RT) == 'container'
+    assert default_layout(RT, fifo=False) == default_layout(RT, fifo=True) == 'container'
     assert default_layout(LS) == 'processes'
     assert default_layout(RT, faults=[('plant', 1.0)]) == 'processes'
     assert default_layout(RT, external={'controller': ['x']}) == 'processes'
 
 
-def test_auto_asks_fifo_in_realtime_only_outside_the_container(permitted):
+def test_auto_asks_fifo_in_realtime_in_every_layout(permitted):
     fifo = layout.DEFAULT_FIFO if permitted else None
     assert default_sched(RT, 'paired') == fifo
     assert default_sched(RT, 'processes') == fifo
-    assert default_sched(RT, 'container') is None
+    assert default_sched(RT, 'container') == fifo
     assert default_sched(LS, 'paired') is None
 
 
@@ -44,12 +43,11 @@ def _sched_of(run):
 
 def test_a_realtime_run_by_default(permitted, tmp_path):
     run = GraphRun(RT, log_dir=str(tmp_path))
-    if permitted:
-        assert run.layout == 'paired' and run.busy_poll == ()
-        assert _sched_of(run) == {'plant': 'fifo:10', 'paired': 'fifo:10'}
-    else:
-        assert run.layout == 'container' and run.busy_poll == ('container',)
-        assert _sched_of(run) == {'container': None}
+    assert run.layout == 'container'
+    if permitted:                # real time, waiting on its messages
+        assert run.busy_poll == () and _sched_of(run) == {'container': 'fifo:10'}
+    else:                        # no real-time priority: it polls instead
+        assert run.busy_poll == ('container',) and _sched_of(run) == {'container': None}
     ls = GraphRun(LS, log_dir=str(tmp_path))
     assert ls.layout == 'processes' and set(_sched_of(ls).values()) == {None}
 
@@ -60,7 +58,8 @@ def test_none_explicit_and_busy_polling_processes(permitted, tmp_path):
     run = GraphRun(RT, sched=None, layout='paired', log_dir=str(tmp_path))
     assert set(_sched_of(run).values()) == {None}
     run = GraphRun(RT, sched='fifo:20', log_dir=str(tmp_path))
-    assert run.layout == 'paired' and set(_sched_of(run).values()) == {'fifo:20'}
+    assert run.layout == 'container' and set(_sched_of(run).values()) == {'fifo:20'}
+    assert run.busy_poll == ()
     # a process asked to busy-poll is left out of the automatic request
     run = GraphRun(RT, layout='paired', busy_poll=('paired',), log_dir=str(tmp_path))
     assert _sched_of(run) == {'plant': 'fifo:10' if permitted else None, 'paired': None}

@@ -86,8 +86,9 @@ def build_parser():
     ap.add_argument('--layout', type=layout_name, metavar='|'.join(LAYOUTS),
                     help="processes: one per node (default in lockstep, or with --fault / "
                          "--external); paired: the plant beside observer + controller in one "
-                         "process (default in realtime where SCHED_FIFO is permitted); "
-                         "container: all three in one (default in realtime otherwise)")
+                         "process; container: all three in one (default in realtime: a host "
+                         "that takes a CPU away freezes the whole loop, which the plant's "
+                         "slip absorbs)")
     ap.add_argument('--container', action='store_true', help='the same as --layout container')
     ap.add_argument('--external', action='append', default=[], metavar='NODE=COMMAND',
                     help='run your own node instead of NODE (observer or controller): '

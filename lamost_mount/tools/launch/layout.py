@@ -67,14 +67,16 @@ def usable_cpus():
 
 
 def default_layout(sc, faults=(), external=None, fifo=None):
-    """Three processes in lockstep; in realtime the paired layout where its processes
-    get SCHED_FIFO (``fifo``; None: where this process may grant it), else the
-    busy-polling container (the layouts that hold 1 kHz on a two-core machine:
-    docs/results.md) - unless a fault or a user's node needs a node in a process of
-    its own (then three processes)."""
+    """Three processes in lockstep; in realtime the container, all three nodes in one
+    process (with SCHED_FIFO where permitted, else busy-polling: default_sched,
+    default_busy_poll) - a host that takes a CPU away freezes the whole loop, which the
+    plant's slip absorbs, where a loop split over processes on two CPUs loses the
+    commands of the frozen one (docs/robustness.md) - unless a fault or a user's node
+    needs a node in a process of its own (then three processes). ``fifo`` is kept for
+    the callers that decide it (the default no longer depends on it)."""
     if sc.mode != 'realtime' or faults or external:
         return 'processes'
-    return 'paired' if (fifo_permitted() if fifo is None else fifo) else 'container'
+    return 'container'
 
 
 def choose_layout(sc, layout=None, container=False, faults=(), external=None, sched='auto'):
@@ -90,17 +92,17 @@ def choose_layout(sc, layout=None, container=False, faults=(), external=None, sc
 
 def default_sched(sc, layout):
     """The SCHED_FIFO request of ``--sched auto``: DEFAULT_FIFO in realtime where it
-    is permitted, except for the container (it busy-polls instead: docs/results.md);
-    None otherwise (lockstep waits on its messages, a deadline never passes)."""
-    if sc.mode == 'realtime' and layout != 'container' and fifo_permitted():
+    is permitted, every layout; None otherwise (lockstep waits on its messages, a
+    deadline never passes)."""
+    if sc.mode == 'realtime' and fifo_permitted():
         return DEFAULT_FIFO
     return None
 
 
 def default_busy_poll(sc, layout, cpus=None):
     """The processes that busy-poll unless the user says otherwise: in realtime the
-    container, when the machine has a second CPU for everything else (on the
-    two-core machine of docs/results.md it is what keeps the 1 kHz deadlines)."""
+    container, when the machine has a second CPU for everything else and the container
+    has no SCHED_FIFO (the launcher leaves a real-time process out: _add_busy_poll)."""
     cpus = usable_cpus() if cpus is None else cpus
     if sc.mode == 'realtime' and layout == 'container' and cpus >= 2:
         return ('container',)
