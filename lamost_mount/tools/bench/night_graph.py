@@ -6,12 +6,12 @@ real time.
         [--modes lockstep,realtime] [--rate 1000]
 
 The graph is config/operations.yaml's operated mount with ``reference: trajectory``, no
-script and control free; graph time 0 is the plan's start and the axes' zeros its park
-position (what ``tcs_night.py --print-launch`` gives). The client takes control,
-enables, and per field slews, streams at 20 Hz, waits for in position, exposes and goes
-on; then stops and disables. Figures from the launcher's report (on the truth): per field
-and axis the slew time, the settle time, the RMS and maximum error from in position to
-the next slew.
+script and control free, delay compensation in real time; graph time 0 is the plan's
+start and the axes' zeros its park position (what ``tcs_night.py --print-launch``
+gives). The client takes control, enables, and per field slews, streams at 20 Hz, waits
+for in position, exposes and goes on; then stops and disables. Figures from the
+launcher's report (on the truth): per field and axis the slew time, the settle time, the
+RMS and maximum error from in position to the next slew.
 """
 from __future__ import annotations
 
@@ -41,6 +41,7 @@ def night_scenario(plan_path: str, mode: str, rate_hz: float = 1000.0) -> Any:
                          operations_holder='', star_start_utc=plan.start_utc,
                          azimuth_start_deg=plan.park_deg[0],
                          altitude_start_deg=plan.park_deg[1], mode=mode, rate_hz=rate_hz,
+                         delay_compensation=mode == 'realtime',
                          duration_s=estimate + SPARE_S)
 
 
