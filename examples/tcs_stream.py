@@ -44,6 +44,9 @@ STEP_S = 0.1
 #: the client ends when the graph's time has not moved for this long [s]: before it
 #: first ran (the graph starting), and once it ran (the graph ended)
 STALLED_S, ENDED_S = 60.0, 3.0
+#: the client's spin period [s]: a 20 Hz stream needs no finer, and a client that wakes
+#: more often takes CPU from the graph it streams to (on a two-core host)
+SPIN_S = 0.01
 #: before the graph's time runs the opening points are sent again this often [s] (the
 #: launcher's start gate waits for them; one may have gone to a graph that was ending)
 RESEND_S = 0.5
@@ -145,7 +148,7 @@ def stream(node, args, track, clock):
     t_next = None
     seen = (None, time.monotonic())           # the graph's time, when it last moved
     while rclpy.ok():
-        rclpy.spin_once(node, timeout_sec=0.002)
+        rclpy.spin_once(node, timeout_sec=SPIN_S)
         now = clock.now()
         if now != seen[0]:
             seen = (now, time.monotonic())
