@@ -21,8 +21,7 @@ def permitted(request, monkeypatch):
 
 
 def test_the_default_realtime_layout_is_the_container(permitted):
-    assert default_layout(RT) == 'container'
-    assert default_layout(RT, fifo=False) == default_layout(RT, fifo=True) == 'container'
+    assert default_layout(RT) == 'container'       # with SCHED_FIFO permitted or not
     assert default_layout(LS) == 'processes'
     assert default_layout(RT, faults=[('plant', 1.0)]) == 'processes'
     assert default_layout(RT, external={'controller': ['x']}) == 'processes'

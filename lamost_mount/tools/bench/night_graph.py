@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 from typing import Any
 
 from ...core.sky.night import load_plan
 from ..cli import load_scenario, machine
-from ..launch.graph import run_graph
+from .tcs import beside_client
 
 ROOT = os.path.join(os.path.dirname(__file__), '..', '..', '..')
 CLIENT = os.path.join(ROOT, 'examples', 'tcs_night.py')
@@ -51,19 +50,8 @@ def run_night(plan_path: str, mode: str, domain: int, rate_hz: float = 1000.0,
     stderr, its exit code)."""
     if not os.path.exists(CLIENT):
         raise SystemExit(f'{CLIENT}: the TCS client example (a source checkout) is needed')
-    sc = night_scenario(plan_path, mode, rate_hz)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    client = subprocess.Popen([sys.executable, CLIENT, plan_path, *options], env=env,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        m = run_graph(sc, domain_id=domain, progress=False)
-    finally:
-        try:
-            out, err = client.communicate(timeout=60)
-        except subprocess.TimeoutExpired:
-            client.kill()
-            out, err = client.communicate()
-    return m, out, err, client.returncode
+    return beside_client([sys.executable, CLIENT, plan_path, *options],
+                         night_scenario(plan_path, mode, rate_hz), domain)
 
 
 def field_rows(m: dict[str, Any]) -> list[str]:

@@ -16,7 +16,6 @@ import argparse
 import dataclasses
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -27,7 +26,7 @@ from ...core.loop.night import STREAM_AHEAD_S, exposure_run, field_jobs, night_l
 from ...core.sky.night import load_plan, schedule
 from ...core.track.parse import Message
 from ...core.track.stream import send_time
-from ..launch.graph import run_graph
+from .tcs import beside_client
 
 ROOT = os.path.join(os.path.dirname(__file__), '..', '..', '..')
 BASE = os.path.join(ROOT, 'config', 'operations.yaml')
@@ -60,20 +59,13 @@ def in_graph(sc: Any, messages: list[Message], domain: int) -> dict[str, Any]:
     launcher's metrics (and the client's output under 'client')."""
     with tempfile.NamedTemporaryFile('w', suffix='.json', delete=False) as fh:
         json.dump([dataclasses.asdict(m) for m in messages], fh)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    client = subprocess.Popen([sys.executable, '-m', 'lamost_mount.tools.bench.replay',
-                               '--publish', fh.name], env=env, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True)
     try:
-        m = run_graph(sc.replace(mode='lockstep'), domain_id=domain, progress=False)
+        m, out, err, code = beside_client(
+            [sys.executable, '-m', 'lamost_mount.tools.bench.replay', '--publish', fh.name],
+            sc.replace(mode='lockstep'), domain)
     finally:
-        try:
-            out, err = client.communicate(timeout=60)
-        except subprocess.TimeoutExpired:
-            client.kill()
-            out, err = client.communicate()
         os.unlink(fh.name)
-    m['client'] = (client.returncode, out, err)
+    m['client'] = (code, out, err)
     return m
 
 

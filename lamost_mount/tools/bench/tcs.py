@@ -52,23 +52,31 @@ def targets(star):
     return on_tracks(star, sky_of(star))[1]
 
 
-def start_client(domain, duration, *options):
-    """The TCS client on ``domain`` (a process: it waits for the graph's epoch)."""
-    if not os.path.exists(CLIENT):
-        raise SystemExit(f'{CLIENT}: the TCS client example (a source checkout) is needed')
+def beside_client(argv, sc, domain, timeout_s=60.0, **run):
+    """The graph of ``sc`` on ``domain`` with a client process ``argv`` beside it (it
+    waits for the graph on its own): (the launcher's metrics, the client's output, its
+    stderr, its exit code); a client still running ``timeout_s`` after the graph is
+    killed. ``run``: run_graph's further arguments."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    return subprocess.Popen([sys.executable, CLIENT, '--duration', str(duration), *options],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    client = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True)
+    try:
+        m = run_graph(sc, domain_id=domain, progress=False, **run)
+    finally:
+        try:
+            out, err = client.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            client.kill()
+            out, err = client.communicate()
+    return m, out, err, client.returncode
 
 
 def streamed(stream, star, domain, *options):
     """The trajectory run with the client: (metrics, its output, its stderr, its exit)."""
-    client = start_client(domain, stream.duration_s, *options)
-    try:
-        m = run_graph(stream, domain_id=domain, progress=False, targets=targets(star))
-    finally:
-        out, err = client.communicate(timeout=120)
-    return m, out, err, client.returncode
+    if not os.path.exists(CLIENT):
+        raise SystemExit(f'{CLIENT}: the TCS client example (a source checkout) is needed')
+    argv = [sys.executable, CLIENT, '--duration', str(stream.duration_s), *options]
+    return beside_client(argv, stream, domain, 120.0, targets=targets(star))
 
 
 def main(argv=None):

@@ -91,7 +91,7 @@ class GraphRun:
                  targets=None):
         sched = parse_sched('none' if sched is None else sched)
         sc = operated_scenario(sc)               # where an operated run starts, as offline
-        self.layout = choose_layout(sc, layout, container, faults, external, sched)
+        self.layout = choose_layout(sc, layout, container, faults, external)
         self.external = dict(external or {})     # {node: argv}: the user's own nodes
         self.processes = layout_processes(self.layout, self.external)
         self.faults = FaultPlan(faults, self.processes, self.layout)

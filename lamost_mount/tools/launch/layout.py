@@ -66,28 +66,25 @@ def usable_cpus():
         return os.cpu_count() or 1
 
 
-def default_layout(sc, faults=(), external=None, fifo=None):
+def default_layout(sc, faults=(), external=None):
     """Three processes in lockstep; in realtime the container, all three nodes in one
     process (with SCHED_FIFO where permitted, else busy-polling: default_sched,
     default_busy_poll) - a host that takes a CPU away freezes the whole loop, which the
     plant's slip absorbs, where a loop split over processes on two CPUs loses the
     commands of the frozen one (docs/robustness.md) - unless a fault or a user's node
-    needs a node in a process of its own (then three processes). ``fifo`` is kept for
-    the callers that decide it (the default no longer depends on it)."""
+    needs a node in a process of its own (then three processes)."""
     if sc.mode != 'realtime' or faults or external:
         return 'processes'
     return 'container'
 
 
-def choose_layout(sc, layout=None, container=False, faults=(), external=None, sched='auto'):
-    """The run's layout: 'container' if asked so, the given one, or the default for
-    the SCHED_FIFO request ``sched`` (parsed: 'auto', 'none' or 'fifo:PRIO')."""
+def choose_layout(sc, layout=None, container=False, faults=(), external=None):
+    """The run's layout: 'container' if asked so, the given one, or the default."""
     if container:
         return 'container'
     if layout is not None:
         return check_name('layout', layout, LAYOUTS)
-    fifo = fifo_permitted() if sched == 'auto' else sched != 'none'
-    return default_layout(sc, faults, external, fifo=fifo)
+    return default_layout(sc, faults, external)
 
 
 def default_sched(sc, layout):
